@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.25)
+project(hitchpilot VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HITCHPILOT_BUILD_TESTS "Build the tests" ON)
+option(HITCHPILOT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(HITCHPILOT_BUILD_EXAMPLES "Build the examples" ON)
+
+include(GNUInstallDirs)
+
+# --- the library: models, paths, laws, controllers, plants, simulation; no I/O
+add_library(hitchpilot
+  src/vehicle/geometry.cpp
+  src/vehicle/kinematic_model.cpp
+  src/path/quintic_hermite.cpp
+  src/path/path.cpp
+  src/path/path_progress.cpp
+  src/lateral/lateral_law.cpp
+  src/control/prediction.cpp
+  src/control/tracking_controller.cpp
+  src/control/predictive_trailer_controller.cpp
+  src/plant/kinematic_plant.cpp
+  src/scenario/scenario.cpp
+  src/metrics/metrics.cpp
+  src/sim/simulation.cpp
+)
+add_library(hitchpilot::hitchpilot ALIAS hitchpilot)
+target_include_directories(hitchpilot PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(hitchpilot PUBLIC cxx_std_20)
+target_compile_options(hitchpilot PRIVATE -Wall -Wextra -Wpedantic)
+set_target_properties(hitchpilot PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# --- I/O: scenario files, trace and summary writers (used by the CLI and tests)
+find_package(nlohmann_json 3.10 REQUIRED)
+add_library(hitchpilot_io
+  src/io/scenario_json.cpp
+  src/io/run_output.cpp
+)
+add_library(hitchpilot::io ALIAS hitchpilot_io)
+target_include_directories(hitchpilot_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(hitchpilot_io PUBLIC hitchpilot PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(hitchpilot_io PRIVATE -Wall -Wextra -Wpedantic)
+set_target_properties(hitchpilot_io PROPERTIES EXPORT_NAME io)
+
+# --- the command-line tool
+find_package(CLI11 2.1 REQUIRED)
+add_executable(hitchpilot_cli apps/cli/main.cpp)
+set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
+target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
+target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)
+
+# --- install and package config, for find_package(hitchpilot)
+include(CMakePackageConfigHelpers)
+install(TARGETS hitchpilot hitchpilot_io EXPORT hitchpilotTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS hitchpilot_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/hitchpilot DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT hitchpilotTargets NAMESPACE hitchpilot::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hitchpilot)
+configure_package_config_file(cmake/hitchpilotConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/hitchpilotConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hitchpilot)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hitchpilotConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hitchpilotConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/hitchpilotConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hitchpilot)
+
+if(HITCHPILOT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HITCHPILOT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(HITCHPILOT_BUILD_EXAMPLES)
+  add_subdirectory(examples/embed)
+endif()

@@ -1,0 +1,57 @@
+#pragma once
+// The paper's method (Lombard, Perronnet, Gaud, Abbas-Turki 2026): f_lat on
+// the trailer, Algorithm 1's predictive steering, and the driving-mode
+// statechart with the forward correction maneuver.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "hitchpilot/control/prediction.hpp"
+#include "hitchpilot/control/tracking_controller.hpp"
+
+namespace hitchpilot {
+
+/// Parameters of the method. Every optional one is derived from the geometry
+/// and speed by resolve() when left empty, so one set of defaults serves every
+/// vehicle (see docs/controller.md for the derivations and the sweep behind them).
+struct PredictiveParams {
+  std::string lateral_law = "rear-wheel-feedback";
+  std::string minimiser = "closed-form";   ///< or "candidate-search"
+  bool rate_limited_prediction = false;     ///< ModelUpdate with the steering rate limit
+  int horizon_steps = 10;                   ///< N
+  std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel
+  std::optional<double> law_distance_m;     ///< the lateral law's distance scale
+  std::optional<double> max_desired_articulation_rad;  ///< limit on phi_des
+  std::optional<double> correction_enter_rad;  ///< T_u
+  std::optional<double> correction_exit_rad;   ///< T_l
+  TrackingParams tracking;
+
+  /// The same parameters with every empty field filled from geometry and
+  /// speed. Throws std::invalid_argument naming the field when a given value
+  /// is out of range.
+  PredictiveParams resolved(const VehicleGeometry& g) const;
+};
+
+class PredictiveTrailerController final : public TrackingController {
+ public:
+  PredictiveTrailerController(const VehicleGeometry& g, const Path& path, const PredictiveParams& params);
+  std::string_view name() const override { return "lombard2026"; }
+  const PredictiveParams& params() const { return p_; }
+
+ protected:
+  SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override;
+  void on_reset() override { correcting_ = false; }
+
+ private:
+  PredictiveParams p_;
+  std::unique_ptr<LateralLaw> law_;
+  TrailerLateralStage stage_;
+  KinematicPrediction model_;
+  std::unique_ptr<SteeringMinimiser> minimiser_;
+  PredictiveSteering predictive_;
+  PredictiveSteering::Horizon horizon_;
+  bool correcting_ = false;
+};
+
+}  // namespace hitchpilot

@@ -1,0 +1,63 @@
+#pragma once
+// The part of every path-tracking controller that is not its steering law:
+// measurement checks, progress along the segments, gear changes, the speed
+// profile and the safe stops. Concrete controllers supply steer().
+
+#include "hitchpilot/control/controller.hpp"
+#include "hitchpilot/control/speed_profile.hpp"
+#include "hitchpilot/path/path_progress.hpp"
+
+namespace hitchpilot {
+
+struct TrackingParams {
+  SpeedLimits speed;
+  /// Control point: signed distance ahead of the trailer axle centre along the
+  /// trailer axis (0: the axle centre, the paper's choice; < 0 towards the rear).
+  double control_offset_m = 0.0;
+  /// Beyond this distance from the path the controller stops (kLostPath).
+  double lost_path_m = 10.0;
+  /// Speed below which the vehicle counts as stopped (gear changes, the end).
+  double stopped_speed_mps = 1e-3;
+  /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
+  double correction_speed_fraction = 1.0;
+};
+
+class TrackingController : public Controller {
+ public:
+  TrackingController(const VehicleGeometry& g, const Path& path, const TrackingParams& params);
+  void reset(const Measurement& m) override;
+  Command step(const Measurement& m) noexcept final;
+
+  const VehicleGeometry& geometry() const { return g_; }
+  const TrackingParams& tracking_params() const { return params_; }
+
+ protected:
+  /// What a concrete controller decides at each step.
+  struct SteeringDecision {
+    double steer_rad = 0.0;
+    DrivingMode mode = DrivingMode::kForward;
+    double gear = 1.0;  ///< Direction it wants to move in: +1 or -1.
+    double articulation_target_rad = 0.0;
+  };
+  /// `motion_sign` is the sign of the measured speed, or the last gear when
+  /// standing still: steering for the way the vehicle actually moves.
+  virtual SteeringDecision steer(const Measurement& m, const PathProgress& progress,
+                                 double motion_sign) noexcept = 0;
+  virtual void on_reset() {}
+
+  Pose2 control_point(const VehicleState& s) const {
+    return trailer_point_pose(g_, s, params_.control_offset_m);
+  }
+
+ private:
+  Command safe_stop(ControlStatus why, const Measurement& m) const;
+
+  VehicleGeometry g_;
+  TrackingParams params_;
+  PathProgress progress_;
+  bool finished_ = false;
+  double last_gear_ = 1.0;
+  double last_steer_rad_ = 0.0;
+};
+
+}  // namespace hitchpilot

@@ -1,0 +1,33 @@
+#pragma once
+// Reading scenario files (JSON, ../shared/spec/scenario-format.md plus the
+// optional fields of docs/scenario-format-extensions.md). This is the I/O
+// layer: the core library never reads files.
+
+#include <stdexcept>
+#include <string>
+
+#include "hitchpilot/scenario/scenario.hpp"
+
+namespace hitchpilot::io {
+
+/// A scenario that cannot be used. what() reads "FILE: FIELD: reason", e.g.
+/// "scenarios/docking.json: vehicle.trailer_wheelbase: must be a number > 0".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(std::string file, std::string field, const std::string& reason)
+      : std::runtime_error(file + ": " + field + ": " + reason), file_(std::move(file)), field_(std::move(field)) {}
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string file_, field_;
+};
+
+/// Parses and fully validates a scenario (including that its path can be
+/// built and its controller parameters resolve). `source` names it in errors.
+Scenario parse_scenario(const std::string& json_text, const std::string& source);
+
+/// Reads and parses a file. Throws ScenarioError (field "file" when unreadable).
+Scenario load_scenario_file(const std::string& path);
+
+}  // namespace hitchpilot::io

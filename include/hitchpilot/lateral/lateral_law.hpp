@@ -1,0 +1,84 @@
+#pragma once
+// Stage one of the method (f_lat): a lateral law on the trailer. A law sees
+// the trailer as a unicycle driving in the direction of travel and returns the
+// curvature it wants that unicycle to drive; TrailerLateralStage turns that
+// into the desired articulation through the exact steady state of the model.
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "hitchpilot/path/path.hpp"
+#include "hitchpilot/vehicle/geometry.hpp"
+
+namespace hitchpilot {
+
+/// What a lateral law sees, all in the frame of travel.
+struct LateralInput {
+  Projection at_point;          ///< Projection of the control point.
+  const PathSegment* segment = nullptr;  ///< For look-ahead queries; never null in a call.
+  double travel_sign = 1.0;     ///< +1 forward, -1 backward.
+};
+
+/// A lateral law. Implementations are stateless and allocation-free in
+/// travel_curvature(), so the predictive stage can call them at every
+/// predicted step.
+class LateralLaw {
+ public:
+  virtual ~LateralLaw() = default;
+  virtual std::string_view name() const = 0;
+  /// Desired curvature of the control point's motion, d(travel heading)/ds
+  /// per metre of travel (positive: turn left as seen facing the travel).
+  virtual double travel_curvature(const LateralInput& in) const = 0;
+};
+
+/// Samson's rear-wheel feedback on the trailer axle: exact for a unicycle
+/// reference point, with curvature feed-forward.
+/// kappa = k_p cos(th)/(1 - k_p e) - k_th th - k_e sinc(th) e, where the gains
+/// put the linearised error on a critically damped response over distance:
+/// e'' + (2/lambda) e' + (1/lambda^2) e = 0 (primes: d/ds).
+class RearWheelFeedbackLaw final : public LateralLaw {
+ public:
+  explicit RearWheelFeedbackLaw(double settle_distance_m);
+  std::string_view name() const override { return "rear-wheel-feedback"; }
+  double travel_curvature(const LateralInput& in) const override;
+
+ private:
+  double k_e_, k_th_;
+};
+
+/// A curvature-based law after Lombard et al. (2020): pure-pursuit geometry
+/// toward a target point on the path's local tangent, plus the mean path
+/// curvature over a look-ahead arc (the heading change over that arc divided
+/// by its length), which makes it exact on arcs of constant curvature.
+/// Linearised on a line, e'' + (2/d) e' + (2/d^2) e = 0 (damping 0.707).
+class CurvatureBasedLaw final : public LateralLaw {
+ public:
+  CurvatureBasedLaw(double target_distance_m, double lookahead_m);
+  std::string_view name() const override { return "curvature-based"; }
+  double travel_curvature(const LateralInput& in) const override;
+
+ private:
+  double target_distance_m_, lookahead_m_;
+};
+
+/// Builds a law by name ("rear-wheel-feedback", "curvature-based") with its
+/// distance scale; nullptr for an unknown name.
+std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double distance_scale_m);
+
+/// Maps the law's curvature to a desired articulation, limited to the safe range.
+class TrailerLateralStage {
+ public:
+  TrailerLateralStage(const VehicleGeometry& g, const LateralLaw& law, double max_articulation_rad);
+  /// phi_des for the given projection of the control point.
+  double desired_articulation(const LateralInput& in) const;
+  double limit_rad() const { return limit_rad_; }
+  const LateralLaw& law() const { return *law_; }
+
+ private:
+  VehicleGeometry g_;
+  const LateralLaw* law_;
+  double limit_rad_;
+};
+
+}  // namespace hitchpilot

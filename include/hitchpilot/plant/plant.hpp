@@ -1,0 +1,53 @@
+#pragma once
+// The vehicle being driven in simulation, behind one interface so the closed
+// loop runs against the kinematic model, a dynamic model or a physics engine.
+
+#include <memory>
+#include <string_view>
+
+#include "hitchpilot/vehicle/kinematic_model.hpp"
+
+namespace hitchpilot {
+
+struct PlantCommand {
+  double steer_rad = 0.0;  ///< Road-wheel angle requested.
+  double speed_mps = 0.0;  ///< Signed rear-axle speed requested.
+};
+
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  virtual std::string_view name() const = 0;
+  virtual void reset(const VehicleState& s, double steer_rad, double speed_mps) = 0;
+  /// Advances by dt_s under a command held over that interval.
+  virtual void advance(const PlantCommand& cmd, double dt_s) = 0;
+  virtual VehicleState state() const = 0;
+  virtual double speed_mps() const = 0;
+  virtual double steer_rad() const = 0;
+};
+
+/// The kinematic model of algorithm.md section 1, integrated by RK4 at a fine
+/// step, with the steering actuator (saturation, rate limit) and a speed that
+/// follows its command within an acceleration limit.
+class KinematicPlant final : public Plant {
+ public:
+  struct Settings {
+    double step_s = 0.002;           ///< Integration step, finer than the control period.
+    double max_accel_mps2 = 1.0;     ///< |dv/dt| limit of the drive and the brakes.
+  };
+  KinematicPlant(const VehicleGeometry& g, const Settings& settings);
+  std::string_view name() const override { return "kinematic"; }
+  void reset(const VehicleState& s, double steer_rad, double speed_mps) override;
+  void advance(const PlantCommand& cmd, double dt_s) override;
+  VehicleState state() const override { return state_; }
+  double speed_mps() const override { return speed_; }
+  double steer_rad() const override { return steer_; }
+
+ private:
+  VehicleGeometry g_;
+  Settings settings_;
+  VehicleState state_;
+  double steer_ = 0.0, speed_ = 0.0;
+};
+
+}  // namespace hitchpilot

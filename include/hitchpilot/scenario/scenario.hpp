@@ -1,0 +1,43 @@
+#pragma once
+// A scenario as the library sees it: plain values, already validated by
+// whoever read it (the I/O layer reads JSON files; embedders may fill it in code).
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/path/path.hpp"
+#include "hitchpilot/plant/plant.hpp"
+#include "hitchpilot/vehicle/geometry.hpp"
+
+namespace hitchpilot {
+
+struct StartSpec {
+  enum class Reference { kTrailer, kTractor };
+  Reference reference = Reference::kTrailer;
+  Pose2 pose;                    ///< Trailer axle centre or tractor rear-axle centre, with its heading.
+  double articulation_rad = 0.0;
+  double steer_rad = 0.0;        ///< Optional: initial road-wheel angle.
+};
+
+struct Scenario {
+  std::string name;
+  VehicleGeometry vehicle;
+  std::vector<SegmentSpec> path;
+  StartSpec start;
+  double speed_mps = 1.0;      ///< Cruise speed magnitude.
+  double duration_s = 100.0;   ///< Simulated time limit.
+
+  // Optional fields of the project (scenario-format.md allows extensions).
+  std::string controller = "lombard2026";
+  std::string plant = "kinematic";
+  double control_period_s = 0.02;
+  PredictiveParams predictive;          ///< Overrides for the paper's method.
+  KinematicPlant::Settings kinematic;   ///< Kinematic plant settings.
+};
+
+/// The state the vehicle starts in.
+VehicleState initial_state(const Scenario& sc);
+
+}  // namespace hitchpilot

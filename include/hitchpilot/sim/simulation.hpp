@@ -1,0 +1,69 @@
+#pragma once
+// The closed loop: a controller drives a plant at a fixed control period, the
+// plant integrates at its own finer step, and the control point's errors are
+// measured against the path by an evaluator independent of the controller.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hitchpilot/control/controller.hpp"
+#include "hitchpilot/metrics/metrics.hpp"
+#include "hitchpilot/path/path.hpp"
+#include "hitchpilot/plant/plant.hpp"
+#include "hitchpilot/scenario/scenario.hpp"
+
+namespace hitchpilot {
+
+/// One row per control step.
+struct TraceRow {
+  double t_s = 0.0;
+  VehicleState state;           ///< Tractor rear-axle pose and articulation (measured).
+  double steer_rad = 0.0;       ///< Road-wheel angle (measured).
+  double speed_mps = 0.0;       ///< Signed rear-axle speed (measured).
+  DrivingMode mode = DrivingMode::kStopped;
+  double lateral_error_m = 0.0;
+  double heading_error_rad = 0.0;
+  double steer_command_rad = 0.0;
+  double speed_command_mps = 0.0;
+  double articulation_target_rad = 0.0;
+  std::size_t segment = 0;
+  Pose2 control_point;
+};
+
+struct RunSummary {
+  std::string scenario, controller, plant;
+  bool reached_end = false;
+  bool jackknifed = false;
+  double sim_time_s = 0.0;
+  int corrections = 0;
+  ErrorStats lateral_error, heading_error;
+  Percentiles step_time_us;
+  std::string end_reason;  ///< "reached_end", "duration", "jackknife", or a controller status.
+};
+
+struct RunResult {
+  std::vector<TraceRow> trace;
+  RunSummary summary;
+};
+
+/// Builds the controller named in the scenario (or `controller_name` when not
+/// empty). Throws std::invalid_argument for an unknown name or bad parameters.
+std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path,
+                                            const std::string& controller_name = "");
+/// Builds the plant named in the scenario (or `plant_name` when not empty).
+std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& plant_name = "");
+
+/// Names accepted by make_controller / make_plant, for help texts.
+std::vector<std::string> controller_names();
+std::vector<std::string> plant_names();
+
+/// Runs the closed loop until the end of the path, a jackknife, a safe stop
+/// or the duration. Deterministic except for step_time_us.
+RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant);
+
+/// Convenience: builds path, controller and plant, then runs.
+RunResult run_scenario(const Scenario& sc, const std::string& controller_name = "",
+                       const std::string& plant_name = "");
+
+}  // namespace hitchpilot

@@ -1,0 +1,93 @@
+#include "hitchpilot/control/prediction.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hitchpilot/vehicle/steering_actuator.hpp"
+
+namespace hitchpilot {
+
+PredictedState KinematicPrediction::step(const PredictedState& x, double cmd, double v, double dt) const {
+  PredictedState out = x;
+  // Rate-limited, the steering ramps over the step; holding the mean of the
+  // ramp is accurate to the order a prediction step needs.
+  const double end = rate_limited_ ? steer_toward(g_, x.steer_rad, cmd, dt) : clamp_abs(cmd, g_.max_steer_rad);
+  const double held = rate_limited_ ? 0.5 * (x.steer_rad + end) : end;
+  const double kappa = std::tan(held) / g_.tractor_wheelbase_m;
+  out.vehicle = integrator_ == Integrator::kRk4 ? rk4_step(g_, x.vehicle, v, kappa, dt)
+                                                : euler_step(g_, x.vehicle, v, kappa, dt);
+  out.steer_rad = end;
+  return out;
+}
+
+double ClosedFormMinimiser::solve(const PredictionModel&, const PredictedState& x, double phi_des,
+                                  double v, double dt) const {
+  const double L2 = g_.trailer_wheelbase_m;
+  const double phi = x.vehicle.articulation_rad;
+  const double vdt = v * dt;
+  if (std::abs(vdt) < 1e-9) return x.steer_rad;  // standing still: any angle is as good, keep it
+  const double gain = 1.0 + (g_.hitch_offset_m / L2) * std::cos(phi);
+  const double kappa = ((phi_des - phi) / vdt + std::sin(phi) / L2) / gain;
+  return clamp_abs(std::atan(kappa * g_.tractor_wheelbase_m), g_.max_steer_rad);
+}
+
+double CandidateSearchMinimiser::solve(const PredictionModel& model, const PredictedState& x,
+                                       double phi_des, double v, double dt) const {
+  auto cost = [&](double steer) {
+    return std::abs(phi_des - model.step(x, steer, v, dt).vehicle.articulation_rad);
+  };
+  const double lim = g_.max_steer_rad;
+  const int n = std::max(candidates_, 2);
+  const double spacing = 2.0 * lim / (n - 1);
+  double best = -lim, best_cost = cost(-lim);
+  for (int i = 1; i < n; ++i) {
+    const double c = -lim + i * spacing;
+    const double k = cost(c);
+    if (k < best_cost) best_cost = k, best = c;
+  }
+  // |phi_des - phi_next| is unimodal in steer (phi_next is monotonic), so a
+  // golden-section search on the bracket around the best candidate converges.
+  double a = std::max(-lim, best - spacing), b = std::min(lim, best + spacing);
+  constexpr double kInvPhi = 0.6180339887498949;
+  double c = b - kInvPhi * (b - a), d = a + kInvPhi * (b - a);
+  double fc = cost(c), fd = cost(d);
+  for (int i = 0; i < refinements_; ++i) {
+    if (fc < fd) {
+      b = d, d = c, fd = fc;
+      c = b - kInvPhi * (b - a), fc = cost(c);
+    } else {
+      a = c, c = d, fc = fd;
+      d = a + kInvPhi * (b - a), fd = cost(d);
+    }
+  }
+  const double mid = 0.5 * (a + b);
+  return cost(mid) <= best_cost ? mid : best;
+}
+
+PredictiveSteering::PredictiveSteering(const VehicleGeometry& g, const TrailerLateralStage& stage,
+                                       const PredictionModel& model, const SteeringMinimiser& minimiser,
+                                       ControlPointModel control_point)
+    : g_(g), stage_(&stage), model_(&model), minimiser_(&minimiser), cp_(control_point) {}
+
+PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const PathSegment& segment,
+                                              const PathCursor& cursor0, double travel_sign,
+                                              double speed_mps, const Horizon& h) const {
+  PredictedState x = x0;
+  PathCursor cursor = cursor0;
+  PredictiveResult out;
+  double sum = 0.0;
+  for (int k = 0; k < h.steps; ++k) {
+    const Pose2 cp = trailer_point_pose(g_, x.vehicle, cp_.offset_m);
+    const Projection proj = segment.project_near(cp.position(), cp.heading_rad, cursor);
+    cursor = proj.cursor;
+    const double phi_des = stage_->desired_articulation({proj, &segment, travel_sign});
+    if (k == 0) out.first_phi_des_rad = phi_des;
+    const double steer = minimiser_->solve(*model_, x, phi_des, speed_mps, h.step_s);
+    x = model_->step(x, steer, speed_mps, h.step_s);
+    sum += steer;
+  }
+  out.steer_rad = sum / h.steps;
+  return out;
+}
+
+}  // namespace hitchpilot

@@ -1,0 +1,111 @@
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace hitchpilot {
+
+namespace {
+
+void require(bool ok, const char* field, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
+}
+
+// The articulation at which reversing keeps only `reserve` of the restoring
+// rate it has at phi = 0: kappa_max (L2 + M cos phi) - sin phi = reserve * kappa_max (L2 + M).
+double articulation_with_reserve(const VehicleGeometry& g, double reserve) {
+  const double k = g.max_curvature_per_m();
+  const double L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
+  auto margin = [&](double phi) {
+    return k * (L2 + M * std::cos(phi)) - std::sin(phi) - reserve * k * (L2 + M);
+  };
+  double lo = 0.0, hi = 0.5 * kPi;
+  if (margin(hi) > 0.0) return hi;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (margin(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+std::unique_ptr<SteeringMinimiser> make_minimiser(const std::string& name, const VehicleGeometry& g) {
+  if (name == "closed-form") return std::make_unique<ClosedFormMinimiser>(g);
+  if (name == "candidate-search") return std::make_unique<CandidateSearchMinimiser>(g);
+  return nullptr;
+}
+
+}  // namespace
+
+PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
+  PredictiveParams r = *this;
+  const double L2 = g.trailer_wheelbase_m;
+  require(horizon_steps >= 1 && horizon_steps <= 200, "horizon_steps", "must be an integer in [1, 200]");
+  if (!r.horizon_m) r.horizon_m = 0.08 * L2;
+  if (!r.law_distance_m) r.law_distance_m = std::max(0.4 * L2, g.tractor_wheelbase_m);
+  if (!r.max_desired_articulation_rad)
+    r.max_desired_articulation_rad = std::min(articulation_with_reserve(g, 0.5), 0.7 * g.max_articulation());
+  if (!r.correction_enter_rad) r.correction_enter_rad = 0.8 * *r.max_desired_articulation_rad;
+  if (!r.correction_exit_rad) r.correction_exit_rad = 0.25 * *r.correction_enter_rad;
+  require(std::isfinite(*r.horizon_m) && *r.horizon_m > 0.0, "horizon_m", "must be > 0");
+  require(std::isfinite(*r.law_distance_m) && *r.law_distance_m > 0.0, "law_distance_m", "must be > 0");
+  require(std::isfinite(*r.max_desired_articulation_rad) && *r.max_desired_articulation_rad > 0.0 &&
+              *r.max_desired_articulation_rad <= g.max_articulation(),
+          "max_desired_articulation", "must be in (0, the vehicle's max_articulation]");
+  require(std::isfinite(*r.correction_enter_rad) && *r.correction_enter_rad > 0.0, "correction_enter",
+          "must be > 0");
+  require(std::isfinite(*r.correction_exit_rad) && *r.correction_exit_rad >= 0.0 &&
+              *r.correction_exit_rad < *r.correction_enter_rad,
+          "correction_exit", "must be >= 0 and below correction_enter (hysteresis)");
+  require(make_lateral_law(r.lateral_law, 1.0) != nullptr, "lateral_law",
+          "must be \"rear-wheel-feedback\" or \"curvature-based\"");
+  require(r.minimiser == "closed-form" || r.minimiser == "candidate-search", "minimiser",
+          "must be \"closed-form\" or \"candidate-search\"");
+  require(std::isfinite(r.tracking.speed.cruise_mps) && r.tracking.speed.cruise_mps > 0.0, "speed",
+          "must be > 0");
+  return r;
+}
+
+PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& g, const Path& path,
+                                                         const PredictiveParams& params)
+    : TrackingController(g, path, params.resolved(g).tracking),
+      p_(params.resolved(g)),
+      law_(make_lateral_law(p_.lateral_law, *p_.law_distance_m)),
+      stage_(g, *law_, *p_.max_desired_articulation_rad),
+      model_(g, p_.rate_limited_prediction),
+      minimiser_(make_minimiser(p_.minimiser, g)),
+      predictive_(g, stage_, model_, *minimiser_, ControlPointModel{p_.tracking.control_offset_m}) {
+  horizon_.steps = p_.horizon_steps;
+  horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
+}
+
+TrackingController::SteeringDecision PredictiveTrailerController::steer(const Measurement& m,
+                                                                      const PathProgress& progress,
+                                                                      double motion_sign) noexcept {
+  const PathSegment& seg = progress.segment();
+  const double travel_sign = sign_of(seg.direction());
+  const double cruise = p_.tracking.speed.cruise_mps;
+  const PredictedState x{m.state, m.steer_rad};
+
+  SteeringDecision d;
+  if (seg.direction() == Direction::kBackward) {
+    const double phi_des = stage_.desired_articulation({progress.projection(), &seg, travel_sign});
+    const double gap = std::abs(phi_des - m.state.articulation_rad);
+    if (!correcting_ && gap > *p_.correction_enter_rad) correcting_ = true;
+    else if (correcting_ && gap <= *p_.correction_exit_rad) correcting_ = false;
+  } else {
+    correcting_ = false;
+  }
+  d.gear = correcting_ ? 1.0 : travel_sign;
+  d.mode = correcting_ ? DrivingMode::kCorrection
+                       : (travel_sign > 0 ? DrivingMode::kForward : DrivingMode::kBackward);
+  // Predict with the way the vehicle really moves: while braking for a gear
+  // change it still moves in the old direction.
+  const PredictiveResult r = predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign,
+                                                  motion_sign * cruise, horizon_);
+  d.steer_rad = r.steer_rad;
+  d.articulation_target_rad = r.first_phi_des_rad;
+  return d;
+}
+
+}  // namespace hitchpilot

@@ -1,0 +1,97 @@
+#include "hitchpilot/control/tracking_controller.hpp"
+
+#include <cmath>
+
+#include "hitchpilot/vehicle/steering_actuator.hpp"
+
+namespace hitchpilot {
+
+const char* to_string(DrivingMode m) {
+  switch (m) {
+    case DrivingMode::kForward: return "forward";
+    case DrivingMode::kBackward: return "backward";
+    case DrivingMode::kCorrection: return "correction";
+    case DrivingMode::kStopped: return "stopped";
+  }
+  return "stopped";
+}
+
+const char* to_string(ControlStatus s) {
+  switch (s) {
+    case ControlStatus::kOk: return "ok";
+    case ControlStatus::kFinished: return "finished";
+    case ControlStatus::kInvalidMeasurement: return "invalid-measurement";
+    case ControlStatus::kLostPath: return "lost-path";
+    case ControlStatus::kArticulationUnsafe: return "articulation-unsafe";
+  }
+  return "invalid-measurement";
+}
+
+TrackingController::TrackingController(const VehicleGeometry& g, const Path& path,
+                                       const TrackingParams& params)
+    : g_(g), params_(params), progress_(path) {}
+
+void TrackingController::reset(const Measurement& m) {
+  const Pose2 cp = control_point(m.state);
+  progress_.reset(cp.position(), cp.heading_rad);
+  finished_ = false;
+  last_gear_ = sign_of(progress_.segment().direction());
+  last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
+  on_reset();
+}
+
+Command TrackingController::safe_stop(ControlStatus why, const Measurement&) const {
+  Command c;
+  c.steer_rad = last_steer_rad_;
+  c.speed_mps = 0.0;
+  c.mode = DrivingMode::kStopped;
+  c.status = why;
+  c.segment = progress_.segment_index();
+  return c;
+}
+
+Command TrackingController::step(const Measurement& m) noexcept {
+  const VehicleState& s = m.state;
+  if (!all_finite(m.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, m.speed_mps, m.steer_rad))
+    return safe_stop(ControlStatus::kInvalidMeasurement, m);
+  if (finished_) return safe_stop(ControlStatus::kFinished, m);
+  if (std::abs(s.articulation_rad) > g_.max_articulation())
+    return safe_stop(ControlStatus::kArticulationUnsafe, m);
+
+  const Pose2 cp = control_point(s);
+  progress_.update(cp.position(), cp.heading_rad);
+  if (std::abs(progress_.projection().lateral_error_m) > params_.lost_path_m)
+    return safe_stop(ControlStatus::kLostPath, m);
+
+  const bool standing = std::abs(m.speed_mps) < params_.stopped_speed_mps;
+  if (standing && progress_.remaining_m() <= params_.speed.stop_tolerance_m) {
+    if (progress_.on_last_segment()) {
+      finished_ = true;
+      return safe_stop(ControlStatus::kFinished, m);
+    }
+    progress_.advance(cp.position(), cp.heading_rad);
+  }
+
+  const double motion_sign = standing ? last_gear_ : (m.speed_mps > 0.0 ? 1.0 : -1.0);
+  const SteeringDecision d = steer(m, progress_, motion_sign);
+
+  Command c;
+  c.steer_rad = std::isfinite(d.steer_rad) ? clamp_abs(d.steer_rad, g_.max_steer_rad) : last_steer_rad_;
+  c.articulation_target_rad = std::isfinite(d.articulation_target_rad) ? d.articulation_target_rad : 0.0;
+  c.segment = progress_.segment_index();
+  c.mode = d.mode;
+  if (!standing && motion_sign != d.gear) {
+    c.speed_mps = 0.0;  // brake to a stop before the gear change
+  } else {
+    if (standing) last_gear_ = d.gear;
+    const double magnitude = d.mode == DrivingMode::kCorrection
+                                 ? params_.correction_speed_fraction * params_.speed.cruise_mps
+                                 : speed_to_stop(params_.speed, progress_.remaining_m());
+    c.speed_mps = d.gear * magnitude;
+  }
+  if (c.speed_mps == 0.0 && standing) c.mode = DrivingMode::kStopped;
+  last_steer_rad_ = c.steer_rad;
+  return c;
+}
+
+}  // namespace hitchpilot

@@ -1,0 +1,57 @@
+#include "hitchpilot/lateral/lateral_law.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hitchpilot {
+
+RearWheelFeedbackLaw::RearWheelFeedbackLaw(double settle_distance_m)
+    : k_e_(1.0 / (settle_distance_m * settle_distance_m)), k_th_(2.0 / settle_distance_m) {}
+
+double RearWheelFeedbackLaw::travel_curvature(const LateralInput& in) const {
+  const double e = in.at_point.lateral_error_m;
+  const double th = in.at_point.heading_error_rad;
+  const double kp = in.at_point.curvature_per_m;
+  const double sinc = std::abs(th) < 1e-6 ? 1.0 : std::sin(th) / th;
+  // Near the centre of curvature the feed-forward term diverges: keep it bounded.
+  const double denom = std::max(1.0 - kp * e, 0.2);
+  return kp * std::cos(th) / denom - k_th_ * th - k_e_ * sinc * e;
+}
+
+CurvatureBasedLaw::CurvatureBasedLaw(double target_distance_m, double lookahead_m)
+    : target_distance_m_(target_distance_m), lookahead_m_(lookahead_m) {}
+
+double CurvatureBasedLaw::travel_curvature(const LateralInput& in) const {
+  const Projection& p = in.at_point;
+  // Target on the local tangent, d ahead of the projection; in the frame of
+  // the travelling point it sits at (d cos th + e sin th, -d sin th - e cos th)
+  // rotated by the heading error (th) and shifted by the lateral error (e).
+  const double e = p.lateral_error_m, th = p.heading_error_rad, d = target_distance_m_;
+  const double fx = d * std::cos(th) + (-e) * std::sin(th);
+  const double fy = -d * std::sin(th) + (-e) * std::cos(th);
+  const double dist2 = fx * fx + fy * fy;
+  const double pursuit = 2.0 * fy / std::max(dist2, 1e-9);
+  const Projection ahead = in.segment->at(p.s_m + lookahead_m_);
+  const double mean_curvature = wrap_angle(ahead.heading_rad - p.heading_rad) / lookahead_m_;
+  return pursuit + mean_curvature;
+}
+
+std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double scale_m) {
+  if (name == "rear-wheel-feedback") return std::make_unique<RearWheelFeedbackLaw>(scale_m);
+  if (name == "curvature-based") return std::make_unique<CurvatureBasedLaw>(scale_m, 0.5 * scale_m);
+  return nullptr;
+}
+
+TrailerLateralStage::TrailerLateralStage(const VehicleGeometry& g, const LateralLaw& law,
+                                         double max_articulation_rad)
+    : g_(g), law_(&law), limit_rad_(max_articulation_rad) {}
+
+double TrailerLateralStage::desired_articulation(const LateralInput& in) const {
+  // The unicycle's travel heading turns with the body in both gears, but per
+  // metre of travel a reversing trailer's body curvature has the other sign.
+  const double body_curvature = in.travel_sign * law_->travel_curvature(in);
+  const double phi = steady_state_articulation(g_, body_curvature);
+  return std::clamp(phi, -limit_rad_, limit_rad_);
+}
+
+}  // namespace hitchpilot

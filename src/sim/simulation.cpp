@@ -1,0 +1,132 @@
+#include "hitchpilot/sim/simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/path/path_progress.hpp"
+
+namespace hitchpilot {
+
+std::vector<std::string> controller_names() { return {"lombard2026"}; }
+std::vector<std::string> plant_names() { return {"kinematic"}; }
+
+std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path, const std::string& name) {
+  const std::string n = name.empty() ? sc.controller : name;
+  if (n == "lombard2026") {
+    PredictiveParams p = sc.predictive;
+    p.tracking.speed.cruise_mps = sc.speed_mps;
+    return std::make_unique<PredictiveTrailerController>(sc.vehicle, path, p);
+  }
+  throw std::invalid_argument("controller: unknown controller \"" + n + "\"");
+}
+
+std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& name) {
+  const std::string n = name.empty() ? sc.plant : name;
+  if (n == "kinematic") return std::make_unique<KinematicPlant>(sc.vehicle, sc.kinematic);
+  throw std::invalid_argument("plant: unknown plant \"" + n + "\"");
+}
+
+RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant) {
+  RunResult out;
+  RunSummary& sum = out.summary;
+  sum.scenario = sc.name;
+  sum.controller = std::string(controller.name());
+  sum.plant = std::string(plant.name());
+
+  const double offset = sc.predictive.tracking.control_offset_m;
+  const double period = sc.control_period_s;
+  plant.reset(initial_state(sc), sc.start.steer_rad, 0.0);
+
+  auto measure = [&](double t) {
+    return Measurement{t, plant.state(), plant.speed_mps(), plant.steer_rad()};
+  };
+  // The evaluator follows the segment the controller reports, with its own
+  // projection, so a controller cannot grade itself.
+  PathProgress eval(path);
+  {
+    const Pose2 cp = trailer_point_pose(sc.vehicle, plant.state(), offset);
+    eval.reset(cp.position(), cp.heading_rad);
+  }
+  controller.reset(measure(0.0));
+
+  const auto steps = static_cast<long>(std::floor(sc.duration_s / period + 1e-9));
+  out.trace.reserve(static_cast<std::size_t>(steps) + 1);
+  std::vector<double> step_us;
+  step_us.reserve(static_cast<std::size_t>(steps) + 1);
+  std::vector<double> ts, lat, head;
+  ts.reserve(out.trace.capacity()), lat.reserve(out.trace.capacity()), head.reserve(out.trace.capacity());
+
+  const double max_art = sc.vehicle.max_articulation();
+  DrivingMode previous_mode = DrivingMode::kStopped;
+  sum.end_reason = "duration";
+  for (long k = 0; k <= steps; ++k) {
+    const double t = static_cast<double>(k) * period;
+    const Measurement m = measure(t);
+    const auto t0 = std::chrono::steady_clock::now();
+    const Command cmd = controller.step(m);
+    const auto t1 = std::chrono::steady_clock::now();
+    step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+
+    while (eval.segment_index() < cmd.segment) {
+      const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, offset);
+      eval.advance(cp.position(), cp.heading_rad);
+    }
+    const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, offset);
+    const Projection& pr = eval.update(cp.position(), cp.heading_rad);
+
+    TraceRow row;
+    row.t_s = t;
+    row.state = m.state;
+    row.steer_rad = m.steer_rad;
+    row.speed_mps = m.speed_mps;
+    row.mode = cmd.mode;
+    row.lateral_error_m = pr.lateral_error_m;
+    row.heading_error_rad = pr.heading_error_rad;
+    row.steer_command_rad = cmd.steer_rad;
+    row.speed_command_mps = cmd.speed_mps;
+    row.articulation_target_rad = cmd.articulation_target_rad;
+    row.segment = cmd.segment;
+    row.control_point = cp;
+    out.trace.push_back(row);
+    ts.push_back(t), lat.push_back(pr.lateral_error_m), head.push_back(pr.heading_error_rad);
+
+    if (cmd.mode == DrivingMode::kCorrection && previous_mode != DrivingMode::kCorrection) ++sum.corrections;
+    previous_mode = cmd.mode == DrivingMode::kStopped && previous_mode == DrivingMode::kCorrection
+                        ? previous_mode
+                        : cmd.mode;
+    sum.sim_time_s = t;
+
+    if (std::abs(m.state.articulation_rad) > max_art) {
+      sum.jackknifed = true;
+      sum.end_reason = "jackknife";
+      break;
+    }
+    if (cmd.status == ControlStatus::kFinished) {
+      const bool last = eval.on_last_segment();
+      sum.reached_end = last && eval.remaining_m() <= sc.predictive.tracking.speed.stop_tolerance_m + 0.05;
+      sum.end_reason = sum.reached_end ? "reached_end" : "finished_off_end";
+      break;
+    }
+    if (cmd.status != ControlStatus::kOk) {
+      sum.end_reason = to_string(cmd.status);
+      break;
+    }
+    if (k == steps) break;
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, period);
+  }
+  sum.lateral_error = error_stats(ts, lat);
+  sum.heading_error = error_stats(ts, head);
+  sum.step_time_us = percentiles(std::move(step_us));
+  return out;
+}
+
+RunResult run_scenario(const Scenario& sc, const std::string& controller_name, const std::string& plant_name) {
+  const Path path(sc.path);
+  auto controller = make_controller(sc, path, controller_name);
+  auto plant = make_plant(sc, plant_name);
+  return run_closed_loop(sc, path, *controller, *plant);
+}
+
+}  // namespace hitchpilot

@@ -1,0 +1,197 @@
+// The controller's parts against their definitions: the two minimisers agree,
+// the lateral stage holds the exact steady state, and the control step is
+// deterministic, allocation-free and safe on bad measurements.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/sim/simulation.hpp"
+
+using namespace hitchpilot;
+
+// Counts heap allocations so the control step can be shown to make none.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+Scenario docking_scenario() {
+  Scenario s;
+  s.name = "docking";
+  s.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, 0.5 * kPi, 0}, {-19, -25, 0.5 * kPi, 0}}}};
+  s.duration_s = 150.0;
+  return s;
+}
+
+}  // namespace
+
+TEST(Minimisers, ClosedFormAndCandidateSearchAgree) {
+  for (const VehicleGeometry& g : {VehicleGeometry{}, VehicleGeometry{3.8, 10.0, -0.5, 0.6, 0.5, {}},
+                                   VehicleGeometry{2.6, 2.4, 1.2, 0.6, 0.7, {}}}) {
+    // The closed form inverts one Euler step; the search minimises through
+    // whatever model it is given. Through an Euler model they solve the same
+    // problem and must agree to the search's precision; through RK4 they
+    // differ by the O(dt^2) between the integrators.
+    const KinematicPrediction euler(g, false, KinematicPrediction::Integrator::kEuler);
+    const KinematicPrediction rk4(g, false, KinematicPrediction::Integrator::kRk4);
+    const ClosedFormMinimiser closed(g);
+    const CandidateSearchMinimiser search(g);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> phi(-0.6, 0.6), dphi(-0.02, 0.02), steer(-0.5, 0.5);
+    int interior = 0;
+    for (int i = 0; i < 300; ++i) {
+      const PredictedState x{{0, 0, 0, phi(rng)}, steer(rng)};
+      const double phi_des = x.vehicle.articulation_rad + dphi(rng);
+      for (double v : {1.0, -1.0}) {
+        const double a = closed.solve(euler, x, phi_des, v, 0.05);
+        if (std::abs(a) < g.max_steer_rad - 1e-6) ++interior;
+        EXPECT_NEAR(a, search.solve(euler, x, phi_des, v, 0.05), 1e-6);
+        EXPECT_NEAR(a, search.solve(rk4, x, phi_des, v, 0.05), 2e-2);
+      }
+    }
+    EXPECT_GT(interior, 100);
+  }
+}
+
+TEST(Minimisers, ClosedFormReachesTheTargetInOneEulerStep) {
+  const VehicleGeometry g;
+  const ClosedFormMinimiser closed(g);
+  const KinematicPrediction model(g, false);
+  for (double v : {1.0, -1.0}) {
+    const PredictedState x{{0, 0, 0, 0.2}, 0.0};
+    const double steer = closed.solve(model, x, 0.205, v, 0.05);
+    const VehicleState next = euler_step(g, x.vehicle, v, std::tan(steer) / g.tractor_wheelbase_m, 0.05);
+    EXPECT_NEAR(next.articulation_rad, 0.205, 1e-12);
+  }
+}
+
+TEST(LateralStage, OnTheCircleTheTargetIsTheExactSteadyState) {
+  const VehicleGeometry g{2.6, 2.4, 1.2, 0.6, 0.7, {}};  // a large hitch offset
+  // A circle of radius 10 m; the curvature-based law reads the path ahead.
+  SegmentSpec spec{Direction::kForward, {}};
+  for (double a = 0.0; a < 2.01; a += 0.25) spec.knots.push_back({10 * std::sin(a), 10 - 10 * std::cos(a), a, 0.1});
+  const PathSegment circle(spec, "c");
+  const Projection on = circle.at(3.0);
+  const Projection p = circle.project_global(on.point, on.heading_rad);  // zero errors
+  ASSERT_NEAR(p.lateral_error_m, 0.0, 1e-9);
+  for (const char* law : {"rear-wheel-feedback", "curvature-based"}) {
+    auto l = make_lateral_law(law, 3.0);
+    const TrailerLateralStage stage(g, *l, 1.0);
+    const double forward = stage.desired_articulation({p, &circle, 1.0});
+    EXPECT_NEAR(forward, steady_state_articulation(g, p.curvature_per_m), 2e-3) << law;
+    // Reversing along the same curve turns the trailer body the other way per metre of its own travel.
+    const double backward = stage.desired_articulation({p, &circle, -1.0});
+    EXPECT_NEAR(backward, steady_state_articulation(g, -p.curvature_per_m), 2e-3) << law;
+    EXPECT_NE(std::signbit(forward), std::signbit(backward));
+  }
+}
+
+TEST(LateralStage, TargetIsLimitedAndPointsBackToThePath) {
+  const VehicleGeometry g;
+  auto law = make_lateral_law("rear-wheel-feedback", 3.0);
+  const TrailerLateralStage stage(g, *law, 0.5);
+  const PathSegment line({Direction::kForward, {{0, 0, 0, 0}, {50, 0, 0, 0}}}, "p");
+  // Left of the path driving forward: turn right, i.e. a negative trailer curvature.
+  Projection left = line.project_global({10, 1.0}, 0.0);
+  EXPECT_LT(stage.desired_articulation({left, &line, 1.0}), 0.0);
+  Projection far = line.project_global({10, 30.0}, 0.0);
+  EXPECT_NEAR(stage.desired_articulation({far, &line, 1.0}), -0.5, 1e-12);
+}
+
+TEST(Controller, SameScenarioSameTrace) {
+  const Scenario sc = docking_scenario();
+  const RunResult a = run_scenario(sc), b = run_scenario(sc);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) {
+    ASSERT_EQ(a.trace[i].state.x_m, b.trace[i].state.x_m) << i;
+    ASSERT_EQ(a.trace[i].state.articulation_rad, b.trace[i].state.articulation_rad) << i;
+    ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+  }
+}
+
+TEST(Controller, StepMakesNoAllocationAndNoNaN) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveTrailerController c(sc.vehicle, path, PredictiveParams{});
+  KinematicPlant plant(sc.vehicle, {});
+  plant.reset(initial_state(sc), 0.0, 0.0);
+  Measurement m{0.0, plant.state(), 0.0, 0.0};
+  c.reset(m);
+  const long before = g_allocations.load();
+  for (int k = 0; k < 3000; ++k) {
+    m = {k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()};
+    const Command cmd = c.step(m);
+    ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps));
+    ASSERT_LE(std::abs(cmd.steer_rad), sc.vehicle.max_steer_rad);
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+TEST(Controller, BadMeasurementsGiveASafeStop) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveTrailerController c(sc.vehicle, path, PredictiveParams{});
+  const Measurement good{0.0, initial_state(sc), 0.0, 0.1};
+  c.reset(good);
+  const double nan = std::nan("");
+  std::vector<Measurement> bad(4, good);
+  bad[0].state.x_m = nan;
+  bad[1].speed_mps = INFINITY;
+  bad[2].steer_rad = nan;
+  bad[3].state.articulation_rad = nan;
+  for (const Measurement& m : bad) {
+    const Command cmd = c.step(m);
+    EXPECT_EQ(cmd.status, ControlStatus::kInvalidMeasurement);
+    EXPECT_EQ(cmd.speed_mps, 0.0);
+    EXPECT_TRUE(std::isfinite(cmd.steer_rad));
+  }
+  Measurement jack = good;
+  jack.state.articulation_rad = 1.5;
+  EXPECT_EQ(c.step(jack).status, ControlStatus::kArticulationUnsafe);
+  Measurement lost = good;
+  lost.state.y_m += 50.0;
+  const Command cmd = c.step(lost);
+  EXPECT_EQ(cmd.status, ControlStatus::kLostPath);
+  EXPECT_EQ(cmd.speed_mps, 0.0);
+  // Back to a good measurement, it drives again.
+  EXPECT_EQ(c.step(good).status, ControlStatus::kOk);
+}
+
+TEST(Controller, ParametersOutOfRangeAreRefusedByName) {
+  PredictiveParams p;
+  p.correction_enter_rad = 0.1;
+  p.correction_exit_rad = 0.2;
+  try {
+    (void)p.resolved(VehicleGeometry{});
+    FAIL() << "accepted T_l > T_u";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("correction_exit", 0), 0u);
+  }
+  p = PredictiveParams{};
+  p.lateral_law = "nope";
+  EXPECT_THROW((void)p.resolved(VehicleGeometry{}), std::invalid_argument);
+}
+
+TEST(Controller, DefaultsScaleWithTheVehicle) {
+  const PredictiveParams small = PredictiveParams{}.resolved({2.6, 2.4, 1.2, 0.6, 0.7, {}});
+  const PredictiveParams large = PredictiveParams{}.resolved({3.8, 10.0, -0.5, 0.6, 0.5, {}});
+  EXPECT_LT(*small.horizon_m, *large.horizon_m);
+  EXPECT_LT(*small.law_distance_m, *large.law_distance_m);
+  EXPECT_LT(*small.correction_exit_rad, *small.correction_enter_rad);
+}
