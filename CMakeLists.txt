@@ -58,6 +58,7 @@ add_executable(hitchpilot_cli apps/cli/main.cpp)
 set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
 target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
 target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(hitchpilot_cli PRIVATE HITCHPILOT_VERSION="${PROJECT_VERSION}")
 
 # --- install and package config, for find_package(hitchpilot)
 include(CMakePackageConfigHelpers)
@@ -87,3 +88,7 @@ endif()
 if(HITCHPILOT_BUILD_EXAMPLES)
   add_subdirectory(examples/embed)
 endif()
+
+# --- tools that regenerate the figures in docs/
+add_executable(horizon_sweep tools/horizon_sweep.cpp)
+target_link_libraries(horizon_sweep PRIVATE hitchpilot)

@@ -151,6 +151,16 @@ TEST(PathSegment, ProjectionStaysOnItsPassOfAHairpin) {
   }
 }
 
+TEST(PathSegment, AStartBesideARepeatedLoopBelongsToTheFirstPass) {
+  // 1.25 laps: the start (0, 0) is passed again after one lap.
+  const PathSegment c(circle(20.0, 11, Direction::kForward), "p");
+  const double lap = 2 * kPi * 20.0;
+  for (const Vec2 q : {Vec2{-2.0, -1.5}, Vec2{0.5, 1.0}, Vec2{3.0, -0.5}}) {
+    const Projection p = c.project_global(q, 0.0);
+    EXPECT_LT(p.s_m, 0.5 * lap) << q.x << "," << q.y;
+  }
+}
+
 TEST(PathSegment, ArcLengthRoundTrip) {
   const PathSegment seg({Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, kHalfPi, 0}, {-19, -25, kHalfPi, 0}}}, "p");
   for (double s = 0.0; s <= seg.length_m(); s += 0.9) {

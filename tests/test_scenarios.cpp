@@ -26,6 +26,7 @@ const std::map<std::string, Kind>& expectations() {
       {"circle-forward", Kind::kSteadyState},    {"circle-backward", Kind::kSteadyState},
       {"docking", Kind::kEndPose},               {"semi-trailer-dock", Kind::kEndPose},
       {"short-trailer-lane-change", Kind::kEndPose}, {"cusps-farm-trailer", Kind::kEndPose},
+      {"docking-trailer-rear", Kind::kEndPose},
   };
   return m;
 }
@@ -79,7 +80,7 @@ TEST_P(ShippedScenario, MeetsTheCoreLimitsWithDefaults) {
 INSTANTIATE_TEST_SUITE_P(All, ShippedScenario,
                          ::testing::Values("line-backward", "line-forward", "circle-forward", "circle-backward",
                                            "docking", "semi-trailer-dock", "short-trailer-lane-change",
-                                           "cusps-farm-trailer"),
+                                           "cusps-farm-trailer", "docking-trailer-rear"),
                          [](const auto& info) {
                            std::string n = info.param;
                            for (char& c : n) if (c == '-') c = '_';

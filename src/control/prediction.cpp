@@ -80,13 +80,27 @@ PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const Pa
     const Pose2 cp = trailer_point_pose(g_, x.vehicle, cp_.offset_m);
     const Projection proj = segment.project_near(cp.position(), cp.heading_rad, cursor);
     cursor = proj.cursor;
-    const double phi_des = stage_->desired_articulation({proj, &segment, travel_sign});
+    const double phi_des =
+        stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m});
     if (k == 0) out.first_phi_des_rad = phi_des;
     const double steer = minimiser_->solve(*model_, x, phi_des, speed_mps, h.step_s);
     x = model_->step(x, steer, speed_mps, h.step_s);
     sum += steer;
   }
-  out.steer_rad = sum / h.steps;
+  if (h.averaging == Averaging::kMean) {
+    out.steer_rad = sum / h.steps;
+    return out;
+  }
+  const double phi0 = x0.vehicle.articulation_rad, phi_end = x.vehicle.articulation_rad;
+  const double vt = speed_mps * h.step_s * h.steps;
+  if (std::abs(vt) < 1e-9) {
+    out.steer_rad = sum / h.steps;
+    return out;
+  }
+  const double mid = 0.5 * (phi0 + phi_end);
+  const double L2 = g_.trailer_wheelbase_m;
+  const double kappa = ((phi_end - phi0) / vt + std::sin(mid) / L2) / (1.0 + (g_.hitch_offset_m / L2) * std::cos(mid));
+  out.steer_rad = clamp_abs(std::atan(kappa * g_.tractor_wheelbase_m), g_.max_steer_rad);
   return out;
 }
 

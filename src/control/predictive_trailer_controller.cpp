@@ -41,7 +41,14 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   PredictiveParams r = *this;
   const double L2 = g.trailer_wheelbase_m;
   require(horizon_steps >= 1 && horizon_steps <= 200, "horizon_steps", "must be an integer in [1, 200]");
-  if (!r.horizon_m) r.horizon_m = 0.08 * L2;
+  if (!r.horizon_m) {
+    // Long enough in time for the rate-limited actuator to deliver what the
+    // prediction assumes (a fraction of a full steering sweep), and otherwise
+    // short in distance: the averaging offset grows with the horizon's length
+    // relative to the trailer (docs/controller.md, horizon sweep).
+    const double sweep_s = g.max_steer_rad / g.max_steer_rate_radps;
+    r.horizon_m = std::max(0.08 * L2, 0.4 * sweep_s * r.tracking.speed.cruise_mps);
+  }
   if (!r.law_distance_m) r.law_distance_m = std::max(0.4 * L2, g.tractor_wheelbase_m);
   if (!r.max_desired_articulation_rad)
     r.max_desired_articulation_rad = std::min(articulation_with_reserve(g, 0.5), 0.7 * g.max_articulation());
@@ -57,8 +64,10 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   require(std::isfinite(*r.correction_exit_rad) && *r.correction_exit_rad >= 0.0 &&
               *r.correction_exit_rad < *r.correction_enter_rad,
           "correction_exit", "must be >= 0 and below correction_enter (hysteresis)");
+  if (r.lateral_law == "auto")
+    r.lateral_law = std::abs(r.tracking.control_offset_m) > 0.0 ? "guide-point" : "rear-wheel-feedback";
   require(make_lateral_law(r.lateral_law, 1.0) != nullptr, "lateral_law",
-          "must be \"rear-wheel-feedback\" or \"curvature-based\"");
+          "must be \"auto\", \"rear-wheel-feedback\", \"guide-point\" or \"curvature-based\"");
   require(r.minimiser == "closed-form" || r.minimiser == "candidate-search", "minimiser",
           "must be \"closed-form\" or \"candidate-search\"");
   require(std::isfinite(r.tracking.speed.cruise_mps) && r.tracking.speed.cruise_mps > 0.0, "speed",
@@ -76,6 +85,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
       minimiser_(make_minimiser(p_.minimiser, g)),
       predictive_(g, stage_, model_, *minimiser_, ControlPointModel{p_.tracking.control_offset_m}) {
   horizon_.steps = p_.horizon_steps;
+  horizon_.averaging = p_.averaging;
   horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
 }
 
@@ -89,7 +99,8 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
 
   SteeringDecision d;
   if (seg.direction() == Direction::kBackward) {
-    const double phi_des = stage_.desired_articulation({progress.projection(), &seg, travel_sign});
+    const double phi_des = stage_.desired_articulation(
+        {progress.projection(), &seg, travel_sign, travel_sign * p_.tracking.control_offset_m});
     const double gap = std::abs(phi_des - m.state.articulation_rad);
     if (!correcting_ && gap > *p_.correction_enter_rad) correcting_ = true;
     else if (correcting_ && gap <= *p_.correction_exit_rad) correcting_ = false;

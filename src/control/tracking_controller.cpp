@@ -1,5 +1,6 @@
 #include "hitchpilot/control/tracking_controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hitchpilot/vehicle/steering_actuator.hpp"
@@ -37,6 +38,7 @@ void TrackingController::reset(const Measurement& m) {
   finished_ = false;
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
+  last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
   on_reset();
 }
 
@@ -75,20 +77,30 @@ Command TrackingController::step(const Measurement& m) noexcept {
   const double motion_sign = standing ? last_gear_ : (m.speed_mps > 0.0 ? 1.0 : -1.0);
   const SteeringDecision d = steer(m, progress_, motion_sign);
 
+  // The speed command moves from the measured speed by at most one control
+  // period's worth of acceleration: the first call and any pause count as one
+  // 20 ms period so a stopped vehicle starts at once.
+  const double dt = m.time_s > last_time_s_ ? std::min(m.time_s - last_time_s_, 0.1) : 0.02;
+  last_time_s_ = m.time_s;
+
   Command c;
   c.steer_rad = std::isfinite(d.steer_rad) ? clamp_abs(d.steer_rad, g_.max_steer_rad) : last_steer_rad_;
   c.articulation_target_rad = std::isfinite(d.articulation_target_rad) ? d.articulation_target_rad : 0.0;
   c.segment = progress_.segment_index();
   c.mode = d.mode;
-  if (!standing && motion_sign != d.gear) {
-    c.speed_mps = 0.0;  // brake to a stop before the gear change
-  } else {
+  double target = 0.0;  // brake to a stop before a gear change
+  if (standing || motion_sign == d.gear) {
     if (standing) last_gear_ = d.gear;
     const double magnitude = d.mode == DrivingMode::kCorrection
                                  ? params_.correction_speed_fraction * params_.speed.cruise_mps
                                  : speed_to_stop(params_.speed, progress_.remaining_m());
-    c.speed_mps = d.gear * magnitude;
+    target = d.gear * magnitude;
   }
+  // At a planned stop the command goes to zero at once: the profile already
+  // braked, and ramping would roll past the stop point.
+  c.speed_mps = target == 0.0 && std::abs(m.speed_mps) <= params_.speed.creep_mps
+                    ? 0.0
+                    : ramp_speed(params_.speed, standing ? 0.0 : m.speed_mps, target, dt);
   if (c.speed_mps == 0.0 && standing) c.mode = DrivingMode::kStopped;
   last_steer_rad_ = c.steer_rad;
   return c;

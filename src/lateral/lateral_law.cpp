@@ -36,8 +36,19 @@ double CurvatureBasedLaw::travel_curvature(const LateralInput& in) const {
   return pursuit + mean_curvature;
 }
 
+double GuidePointLaw::travel_curvature(const LateralInput& in) const {
+  const double l = in.control_lead_m;
+  if (l < 0.05) return fallback_.travel_curvature(in);
+  const double e = in.at_point.lateral_error_m;
+  // Beyond +-60 deg of heading error the linearisation's gain 1/cos blows up;
+  // steer at the bound, which still turns the point toward the path.
+  const double th = std::clamp(in.at_point.heading_error_rad, -1.05, 1.05);
+  return -(e / lambda_m_ + std::sin(th)) / (l * std::cos(th));
+}
+
 std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double scale_m) {
   if (name == "rear-wheel-feedback") return std::make_unique<RearWheelFeedbackLaw>(scale_m);
+  if (name == "guide-point") return std::make_unique<GuidePointLaw>(scale_m);
   if (name == "curvature-based") return std::make_unique<CurvatureBasedLaw>(scale_m, 0.5 * scale_m);
   return nullptr;
 }

@@ -189,35 +189,48 @@ Projection PathSegment::project_near(Vec2 point, double body_heading, const Path
 }
 
 Projection PathSegment::project_global(Vec2 point, double body_heading) const {
-  // Sample the whole segment, then take the earliest sample that is nearly as
-  // close as the closest one: on a path that passes the same place twice (a
-  // circle driven more than once) the start belongs to the first pass.
-  struct Sample {
+  // Candidates in order of arc length: the straight extension before the
+  // start (when the point is behind it), samples of every piece, and the
+  // extension past the end. The earliest candidate nearly as close as the
+  // closest wins: on a path that passes the same place twice (a circle driven
+  // more than once) a start belongs to the first pass.
+  struct Candidate {
     PathCursor cursor;
-    double d2;
+    double distance_m;
   };
-  double best_d2 = std::numeric_limits<double>::infinity();
-  auto for_each_sample = [&](auto&& visit) {
+  auto extension = [&](bool before) -> Candidate {
+    const QuinticHermite& q = before ? pieces_.front() : pieces_.back();
+    const double ue = before ? 0.0 : 1.0;
+    const Vec2 d = q.d1(ue);
+    const Vec2 t = (1.0 / norm(d)) * d;
+    const Vec2 r = point - q.position(ue);
+    const double along = dot(r, t);
+    const bool beyond = before ? along < 0.0 : along > 0.0;
+    if (!beyond) return {{}, std::numeric_limits<double>::infinity()};
+    return {{before ? 0 : pieces_.size() - 1, ue, along}, std::abs(cross(t, r))};
+  };
+  auto for_each_candidate = [&](auto&& visit) {
+    visit(extension(true));
     for (std::size_t i = 0; i < pieces_.size(); ++i) {
       const double len = piece_start_s_[i + 1] - piece_start_s_[i];
       const int n = std::max(8, static_cast<int>(std::ceil(len / 0.25)));
       for (int k = 0; k <= n; ++k) {
         const double u = static_cast<double>(k) / n;
-        const Vec2 r = pieces_[i].position(u) - point;
-        visit(Sample{{i, u, 0.0}, dot(r, r)});
+        visit(Candidate{{i, u, 0.0}, norm(pieces_[i].position(u) - point)});
       }
     }
+    visit(extension(false));
   };
-  for_each_sample([&](const Sample& s) { best_d2 = std::min(best_d2, s.d2); });
-  const double best = std::sqrt(best_d2);
+  double best = std::numeric_limits<double>::infinity();
+  for_each_candidate([&](const Candidate& c) { best = std::min(best, c.distance_m); });
   const double accept = best + std::max(0.5, 0.1 * best);
-  PathCursor first;
-  bool found = false;
-  for_each_sample([&](const Sample& s) {
-    if (!found && s.d2 <= accept * accept) first = s.cursor, found = true;
+  Candidate first{{}, -1.0};
+  for_each_candidate([&](const Candidate& c) {
+    if (first.distance_m < 0.0 && c.distance_m <= accept) first = c;
   });
+  if (first.cursor.beyond_m != 0.0) return make_projection(first.cursor, point, body_heading);
   // Walk down to the local minimum next to that sample.
-  return project_near(point, body_heading, first);
+  return project_near(point, body_heading, first.cursor);
 }
 
 Path::Path(const std::vector<SegmentSpec>& specs) {

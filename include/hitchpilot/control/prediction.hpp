@@ -88,6 +88,11 @@ class CandidateSearchMinimiser final : public SteeringMinimiser {
 /// How the N steering values of the horizon become one command.
 enum class Averaging {
   kMean,  ///< The paper: S / N.
+  /// The constant steering that, held over the whole horizon, ends at the
+  /// articulation the greedy sequence ends at (midpoint rule, closed form).
+  /// Unlike the mean, the swing that sets up an articulation and the hold
+  /// that keeps it do not cancel, so a long horizon leaves no offset.
+  kTerminalArticulation,
 };
 
 /// Tells the predictive loop where the control point is, so each predicted
@@ -108,6 +113,7 @@ class PredictiveSteering {
   struct Horizon {
     int steps = 10;            ///< N
     double step_s = 0.07;      ///< dt_p
+    Averaging averaging = Averaging::kMean;
   };
   PredictiveSteering(const VehicleGeometry& g, const TrailerLateralStage& stage,
                      const PredictionModel& model, const SteeringMinimiser& minimiser,

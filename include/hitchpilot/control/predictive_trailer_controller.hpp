@@ -16,9 +16,11 @@ namespace hitchpilot {
 /// and speed by resolve() when left empty, so one set of defaults serves every
 /// vehicle (see docs/controller.md for the derivations and the sweep behind them).
 struct PredictiveParams {
-  std::string lateral_law = "rear-wheel-feedback";
+  /// "auto": rear-wheel feedback at the axle, guide point for an off-axle control point.
+  std::string lateral_law = "auto";
   std::string minimiser = "closed-form";   ///< or "candidate-search"
   bool rate_limited_prediction = false;     ///< ModelUpdate with the steering rate limit
+  Averaging averaging = Averaging::kMean;   ///< how the horizon's steering becomes one command
   int horizon_steps = 10;                   ///< N
   std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel
   std::optional<double> law_distance_m;     ///< the lateral law's distance scale

@@ -10,6 +10,7 @@ namespace hitchpilot {
 
 struct SpeedLimits {
   double cruise_mps = 1.0;        ///< Magnitude, from the scenario's `speed`.
+  double max_accel_mps2 = 0.4;    ///< Largest change of the commanded speed when speeding up.
   double max_decel_mps2 = 0.4;    ///< Braking used to plan the stops.
   double creep_mps = 0.05;        ///< Floor near a stop, so the stop is reached in finite time.
   double stop_tolerance_m = 0.01; ///< A stop counts as reached this close to its point.
@@ -19,7 +20,17 @@ struct SpeedLimits {
 inline double speed_to_stop(const SpeedLimits& l, double remaining_m) {
   if (remaining_m <= l.stop_tolerance_m) return 0.0;
   const double braking = std::sqrt(2.0 * l.max_decel_mps2 * (remaining_m - l.stop_tolerance_m));
-  return std::clamp(braking, l.creep_mps, l.cruise_mps);
+  // A cruise slower than the creep speed is simply the speed all the way.
+  return std::min(std::max(braking, l.creep_mps), l.cruise_mps);
+}
+
+/// The signed speed to command next: toward `target_mps`, changing the
+/// measured speed by at most the acceleration (speeding up) or deceleration
+/// (slowing down) limit over dt_s, so gear changes and stops are gentle.
+inline double ramp_speed(const SpeedLimits& l, double measured_mps, double target_mps, double dt_s) {
+  const bool slowing = std::abs(target_mps) < std::abs(measured_mps) || target_mps * measured_mps < 0.0;
+  const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * std::max(dt_s, 0.0);
+  return std::clamp(target_mps, measured_mps - step, measured_mps + step);
 }
 
 }  // namespace hitchpilot

@@ -58,6 +58,7 @@ class TrackingController : public Controller {
   bool finished_ = false;
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;
+  double last_time_s_ = 0.0;
 };
 
 }  // namespace hitchpilot

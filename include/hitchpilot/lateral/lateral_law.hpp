@@ -18,6 +18,9 @@ struct LateralInput {
   Projection at_point;          ///< Projection of the control point.
   const PathSegment* segment = nullptr;  ///< For look-ahead queries; never null in a call.
   double travel_sign = 1.0;     ///< +1 forward, -1 backward.
+  /// Distance of the control point ahead of the trailer axle in the direction
+  /// of travel: > 0 when it leads (the trailer's rear, reversing), 0 at the axle.
+  double control_lead_m = 0.0;
 };
 
 /// A lateral law. Implementations are stateless and allocation-free in
@@ -62,8 +65,26 @@ class CurvatureBasedLaw final : public LateralLaw {
   double target_distance_m_, lookahead_m_;
 };
 
-/// Builds a law by name ("rear-wheel-feedback", "curvature-based") with its
-/// distance scale; nullptr for an unknown name.
+/// A guide-point law (input-output linearisation) for a control point that
+/// leads the axle by l > 0 in the direction of travel. Its lateral error obeys
+/// de/ds = sin(th) + l u cos(th) exactly, so u = -(e/lambda + sin th)/(l cos th)
+/// gives de/ds = -e/lambda; the heading then settles to the sideslip the point
+/// must have on a curve (sin th = -l kappa_path). For a control point at or
+/// behind the axle (l < 5 cm) the zero dynamics are not stable and the law
+/// falls back to rear-wheel feedback.
+class GuidePointLaw final : public LateralLaw {
+ public:
+  explicit GuidePointLaw(double settle_distance_m) : lambda_m_(settle_distance_m), fallback_(settle_distance_m) {}
+  std::string_view name() const override { return "guide-point"; }
+  double travel_curvature(const LateralInput& in) const override;
+
+ private:
+  double lambda_m_;
+  RearWheelFeedbackLaw fallback_;
+};
+
+/// Builds a law by name ("rear-wheel-feedback", "curvature-based",
+/// "guide-point") with its distance scale; nullptr for an unknown name.
 std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double distance_scale_m);
 
 /// Maps the law's curvature to a desired articulation, limited to the safe range.

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Regenerates the horizon sweep tables of docs/horizon-sweep.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/build.sh --target horizon_sweep >/dev/null
+{
+  echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%Y-%m-%d)"
+  echo
+  echo "### Paper's averaging (mean of the horizon's steering), the default"
+  echo
+  build/horizon_sweep mean
+  echo
+  echo "### Terminal-articulation averaging (option \`averaging: terminal\`)"
+  echo
+  build/horizon_sweep terminal
+}

@@ -1,0 +1,238 @@
+#include "hitchpilot/io/run_output.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+namespace hitchpilot::io {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The spec's columns first, in the spec's order; ours only after them, so a
+// reader that indexes columns by position keeps working.
+constexpr std::string_view kTraceHeader =
+    "t,x,y,heading,articulation,steer,speed,mode,lateral_error,heading_error,"
+    "steer_command,speed_command,articulation_target,segment,control_x,control_y\n";
+
+// 9 significant digits: below the noise of any physical quantity here, and
+// to_chars is locale-independent, so the output is byte-for-byte repeatable.
+void append_number(std::string& out, double v) {
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
+  out.append(buf, r.ptr);
+}
+
+void append_row(std::string& out, const TraceRow& r) {
+  auto num = [&out](double v) {
+    append_number(out, v);
+    out += ',';
+  };
+  num(r.t_s);
+  num(r.state.x_m);
+  num(r.state.y_m);
+  num(r.state.heading_rad);
+  num(r.state.articulation_rad);
+  num(r.steer_rad);
+  num(r.speed_mps);
+  out += to_string(r.mode);
+  out += ',';
+  num(r.lateral_error_m);
+  num(r.heading_error_rad);
+  num(r.steer_command_rad);
+  num(r.speed_command_mps);
+  num(r.articulation_target_rad);
+  out += std::to_string(r.segment);
+  out += ',';
+  num(r.control_point.x_m);
+  append_number(out, r.control_point.y_m);
+  out += '\n';
+}
+
+// Streams the CSV in chunks, so a long run never needs the whole text in memory.
+void emit_trace(const RunResult& run, const std::function<void(std::string_view)>& sink) {
+  constexpr std::size_t kChunkBytes = 1 << 20;
+  std::string chunk(kTraceHeader);
+  chunk.reserve(kChunkBytes + 512);
+  for (const TraceRow& row : run.trace) {
+    append_row(chunk, row);
+    if (chunk.size() >= kChunkBytes) {
+      sink(chunk);
+      chunk.clear();
+    }
+  }
+  sink(chunk);
+}
+
+nlohmann::ordered_json stats_json(const ErrorStats& s) {
+  nlohmann::ordered_json j;
+  j["rms"] = s.rms;
+  j["max_abs"] = s.max_abs;
+  j["final"] = s.final_abs;
+  j["steady_state"] = s.steady_state;
+  return j;
+}
+
+std::string errno_text(int err) { return std::strerror(err); }
+
+// A file written in full under a temporary name, renamed into place by commit().
+class TempFile {
+ public:
+  TempFile(fs::path final_path) : final_(std::move(final_path)) {
+    // The pid keeps two concurrent runs into one folder from sharing a temporary.
+    temp_ = final_;
+    temp_ += ".tmp." + std::to_string(static_cast<long>(::getpid()));
+    file_ = std::fopen(temp_.c_str(), "wb");
+    if (!file_) throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
+  }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  ~TempFile() {
+    if (file_) std::fclose(file_);
+    if (!committed_) {
+      std::error_code ec;
+      fs::remove(temp_, ec);
+    }
+  }
+
+  void write(std::string_view data) {
+    if (data.empty()) return;
+    if (std::fwrite(data.data(), 1, data.size(), file_) != data.size())
+      throw std::runtime_error("cannot write " + temp_.string() + ": " + errno_text(errno));
+  }
+
+  /// Flushes to disk and closes; the data is complete under the temporary name.
+  void finish() {
+    const bool ok = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
+    const int err = errno;
+    const bool closed = std::fclose(file_) == 0;
+    file_ = nullptr;
+    if (!ok || !closed) throw std::runtime_error("cannot write " + temp_.string() + ": " + errno_text(err));
+  }
+
+  void commit() {
+    std::error_code ec;
+    fs::rename(temp_, final_, ec);
+    if (ec) throw std::runtime_error("cannot rename " + temp_.string() + " to " + final_.string() + ": " +
+                                     ec.message());
+    committed_ = true;
+  }
+
+  const fs::path& final_path() const { return final_; }
+
+ private:
+  fs::path final_, temp_;
+  std::FILE* file_ = nullptr;
+  bool committed_ = false;
+};
+
+}  // namespace
+
+std::string trace_csv(const RunResult& run) {
+  std::string out;
+  out.reserve(kTraceHeader.size() + run.trace.size() * 160);
+  emit_trace(run, [&out](std::string_view s) { out += s; });
+  return out;
+}
+
+std::string summary_json(const RunSummary& s) {
+  // ordered_json keeps the spec's field order, which makes the file easy to
+  // read and diffs between runs stable.
+  nlohmann::ordered_json j;
+  j["scenario"] = s.scenario;
+  j["controller"] = s.controller;
+  j["plant"] = s.plant;
+  j["reached_end"] = s.reached_end;
+  j["jackknifed"] = s.jackknifed;
+  j["sim_time"] = s.sim_time_s;
+  j["corrections"] = s.corrections;
+  j["lateral_error"] = stats_json(s.lateral_error);
+  j["heading_error"] = stats_json(s.heading_error);
+  j["step_time_us"] = {{"median", s.step_time_us.median}, {"p99", s.step_time_us.p99}};
+  j["end_reason"] = s.end_reason;
+  // Replace invalid UTF-8 in the scenario name rather than failing the run.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
+std::string human_summary(const RunSummary& s) {
+  std::string out;
+  char line[256];
+  auto add = [&](const char* format, auto... args) {
+    std::snprintf(line, sizeof line, format, args...);
+    out += line;
+  };
+  out += "scenario " + s.scenario + ", controller " + s.controller + ", plant " + s.plant + "\n";
+  if (s.jackknifed)
+    add("result:         JACKKNIFE at t = %.2f s (articulation left the safe range; run stopped)\n",
+        s.sim_time_s);
+  else if (s.reached_end)
+    add("result:         reached the end of the path at t = %.2f s\n", s.sim_time_s);
+  else
+    out += "result:         did not reach the end (" + s.end_reason + ")\n";
+  add("sim time:       %.2f s\n", s.sim_time_s);
+  add("corrections:    %d\n", s.corrections);
+  auto errors = [&](const char* label, const ErrorStats& e, double scale, const char* unit) {
+    add("%s rms %.1f, max %.1f, final %.1f, steady state %.1f %s\n", label, e.rms * scale, e.max_abs * scale,
+        e.final_abs * scale, e.steady_state * scale, unit);
+  };
+  errors("lateral error: ", s.lateral_error, 1e3, "mm");
+  errors("heading error: ", s.heading_error, 1e3, "mrad");
+  add("step time:      median %.1f us, p99 %.1f us\n", s.step_time_us.median, s.step_time_us.p99);
+  return out;
+}
+
+void write_run_output(const RunResult& run, const std::string& dir) {
+  const fs::path root(dir);
+  if (dir.empty()) throw std::runtime_error("output folder: empty path");
+
+  // Remember which levels we create, to remove them again if writing fails.
+  std::vector<fs::path> created;
+  for (fs::path p = root; !p.empty() && !fs::exists(p); p = p.parent_path()) {
+    created.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  auto undo_dirs = [&created]() {
+    std::error_code ec;
+    for (const fs::path& p : created) fs::remove(p, ec);  // only succeeds while empty
+  };
+
+  try {
+    std::error_code ec;
+    fs::create_directories(root, ec);
+    if (ec) throw std::runtime_error("cannot create " + root.string() + ": " + ec.message());
+    if (!fs::is_directory(root)) throw std::runtime_error(root.string() + " exists and is not a folder");
+
+    TempFile trace(root / "trace.csv");
+    emit_trace(run, [&trace](std::string_view s) { trace.write(s); });
+    trace.finish();
+    TempFile summary(root / "summary.json");
+    summary.write(summary_json(run.summary));
+    summary.finish();
+
+    trace.commit();
+    try {
+      summary.commit();
+    } catch (...) {
+      // Without its summary the new trace would pass for a whole result.
+      fs::remove(trace.final_path(), ec);
+      throw;
+    }
+  } catch (...) {
+    undo_dirs();
+    throw;
+  }
+}
+
+}  // namespace hitchpilot::io

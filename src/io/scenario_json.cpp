@@ -1,0 +1,579 @@
+#include "hitchpilot/io/scenario_json.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include "hitchpilot/sim/simulation.hpp"
+
+namespace hitchpilot::io {
+
+namespace {
+
+using json = nlohmann::json;
+
+// Limits that keep a typo from turning into hours of CPU or gigabytes of
+// trace (documented in docs/scenario-format-extensions.md).
+constexpr double kMaxDurationS = 1e5;
+constexpr double kMinControlPeriodS = 1e-4;
+constexpr double kMaxControlPeriodS = 1.0;
+constexpr double kMinPlantStepS = 1e-5;
+// One trace row per control step is kept in memory (~150 bytes each) and
+// written out, so the row count is what must stay bounded. 5e6 admits the
+// longest duration at the default period.
+constexpr double kMaxControlSteps = 5e6;
+constexpr std::uintmax_t kMaxFileBytes = 64u * 1024u * 1024u;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+std::string in_quotes(std::string_view s) {
+  constexpr std::size_t kMaxShown = 40;
+  if (s.size() > kMaxShown) return "\"" + std::string(s.substr(0, kMaxShown)) + "...\"";
+  return "\"" + std::string(s) + "\"";
+}
+
+// What a JSON value is, in words, for "must be X, got Y" messages.
+std::string describe(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return j.get<bool>() ? "true" : "false";
+    case json::value_t::string: return "a string (" + in_quotes(j.get_ref<const std::string&>()) + ")";
+    case json::value_t::array:
+      return "an array of " + std::to_string(j.size()) + (j.size() == 1 ? " value" : " values");
+    case json::value_t::object: return "an object";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float: return "the number " + fmt(j.get<double>());
+    case json::value_t::binary:
+    case json::value_t::discarded: break;
+  }
+  return "an unusable value";
+}
+
+std::string join(const std::vector<std::string>& items, const char* sep = ", ") {
+  std::string out;
+  for (const auto& item : items) {
+    if (!out.empty()) out += sep;
+    out += item;
+  }
+  return out;
+}
+
+std::string in_quotes_list(const std::vector<std::string>& names) {
+  std::vector<std::string> q;
+  for (const auto& n : names) q.push_back(in_quotes(n));
+  return join(q);
+}
+
+// Levenshtein distance, to suggest the intended name for a misspelt field.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// Parses JSON text, refusing duplicate keys: nlohmann keeps the last one
+// silently, which would let a second "speed" override the first unnoticed.
+json parse_json(const std::string& text, const std::string& source) {
+  struct Frame {
+    bool array = false;
+    long index = -1;         // current element, arrays
+    std::string key;         // current key, objects
+    std::set<std::string> keys;
+  };
+  std::vector<Frame> stack;
+  std::optional<std::string> duplicate;
+
+  // JSON path of the current element of stack[0 .. frames); `pending`: the
+  // innermost array's next element has begun but not yet been counted.
+  auto path_of = [&stack](std::size_t frames, bool pending) {
+    std::string p;
+    for (std::size_t i = 0; i < frames; ++i) {
+      const Frame& f = stack[i];
+      if (f.array) p += "[" + std::to_string(f.index + (pending && i + 1 == frames ? 1 : 0)) + "]";
+      else p += (p.empty() ? "" : ".") + f.key;
+    }
+    return p;
+  };
+  auto element_starts = [&stack]() {
+    if (!stack.empty() && stack.back().array) ++stack.back().index;
+  };
+
+  json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        element_starts();
+        stack.push_back(Frame{false, -1, {}, {}});
+        break;
+      case json::parse_event_t::array_start:
+        element_starts();
+        stack.push_back(Frame{true, -1, {}, {}});
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        if (!stack.empty()) stack.pop_back();
+        break;
+      case json::parse_event_t::key:
+        if (!stack.empty() && parsed.is_string()) {
+          Frame& f = stack.back();
+          f.key = parsed.get<std::string>();
+          if (!f.keys.insert(f.key).second && !duplicate) {
+            const std::string parent = path_of(stack.size() - 1, false);
+            duplicate = parent.empty() ? f.key : parent + "." + f.key;
+          }
+        }
+        break;
+      case json::parse_event_t::value:
+        element_starts();
+        break;
+    }
+    return true;
+  };
+
+  json doc;
+  try {
+    doc = json::parse(text, callback, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    // Drop nlohmann's "[json.exception.parse_error.101] " tag: users need the
+    // position and the reason, not the library's error number.
+    std::string why = e.what();
+    if (const auto close = why.find("] "); why.rfind("[json.exception", 0) == 0 && close != std::string::npos)
+      why = why.substr(close + 2);
+    throw ScenarioError(source, "json", "not valid JSON at byte " + std::to_string(e.byte) + ": " + why);
+  } catch (const json::out_of_range&) {
+    // The only range error of parsing: a number literal beyond a double
+    // (e.g. 1e400). JSON has no infinity, and neither do scenarios.
+    const std::string field = path_of(stack.size(), true);
+    throw ScenarioError(source, field.empty() ? std::string("json") : field,
+                        "must be a finite number (the value is out of range)");
+  } catch (const json::exception& e) {
+    throw ScenarioError(source, "json", std::string("not valid JSON: ") + e.what());
+  }
+  if (duplicate) throw ScenarioError(source, *duplicate, "appears twice in the same object");
+  return doc;
+}
+
+// Reads one JSON object: every key must be one it declares, and required
+// keys must be present. Field names in errors are JSON paths from the root.
+class ObjectReader {
+ public:
+  ObjectReader(const json& j, std::string path, const std::string& source,
+               std::initializer_list<const char*> allowed)
+      : j_(j), path_(std::move(path)), source_(source), allowed_(allowed.begin(), allowed.end()) {
+    if (!j_.is_object()) fail(path_, "must be an object, got " + describe(j_));
+    // Unknown keys are checked first: a misspelt required field is better
+    // reported as the typo (with a suggestion) than as a missing field.
+    for (const auto& [key, value] : j_.items()) {
+      if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
+      std::string reason = "unknown field";
+      std::string best;
+      std::size_t best_distance = 3;  // beyond 2 edits a suggestion is more noise than help
+      for (const auto& a : allowed_) {
+        const std::size_t d = edit_distance(key, a);
+        if (d < best_distance) best_distance = d, best = a;
+      }
+      if (!best.empty()) reason += " (did you mean \"" + best + "\"?)";
+      reason += "; accepted here: " + join(allowed_);
+      fail(child(key), reason);
+    }
+  }
+
+  std::string child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  bool has(const char* key) const { return j_.contains(key); }
+  const json* optional(const char* key) const {
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+  const json& required(const char* key) const {
+    const json* v = optional(key);
+    if (!v) fail(child(key), "is required");
+    return *v;
+  }
+  [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
+    throw ScenarioError(source_, field.empty() ? std::string("json") : field, reason);
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  const std::string& source_;
+  std::vector<std::string> allowed_;
+};
+
+class ScenarioParser {
+ public:
+  explicit ScenarioParser(const std::string& source) : source_(source) {}
+
+  Scenario parse(const json& doc) {
+    if (!doc.is_object()) fail("json", "a scenario must be a JSON object, got " + describe(doc));
+    const ObjectReader top(doc, "", source_,
+                           {"name", "description", "vehicle", "path", "start", "speed", "duration",
+                            "controller", "control_point", "control_period", "plant"});
+    Scenario sc;
+
+    // Required fields, in the order the spec lists them.
+    sc.name = string(top.required("name"), "name");
+    sc.vehicle = vehicle(top.required("vehicle"));
+    sc.path = path(top.required("path"));
+    const json& start_json = top.required("start");
+    sc.speed_mps = positive(top.required("speed"), "speed", "m/s");
+    sc.duration_s = positive(top.required("duration"), "duration", "s");
+    if (sc.duration_s > kMaxDurationS)
+      fail("duration", "must be at most " + fmt(kMaxDurationS) + " s, got " + fmt(sc.duration_s));
+    sc.start = start(start_json, sc.vehicle);
+
+    if (const json* d = top.optional("description")) string(*d, "description");
+
+    if (const json* cp = top.optional("control_period")) {
+      sc.control_period_s = number(*cp, "control_period");
+      if (!(sc.control_period_s >= kMinControlPeriodS && sc.control_period_s <= kMaxControlPeriodS))
+        fail("control_period", "must be in [" + fmt(kMinControlPeriodS) + ", " + fmt(kMaxControlPeriodS) +
+                                   "] s, got " + fmt(sc.control_period_s));
+    }
+    if (sc.duration_s / sc.control_period_s > kMaxControlSteps)
+      fail("duration", "needs " + fmt(sc.duration_s / sc.control_period_s) + " control steps of " +
+                           fmt(sc.control_period_s) + " s; at most " + fmt(kMaxControlSteps) +
+                           " are allowed (shorten duration or lengthen control_period)");
+
+    sc.predictive.tracking.speed.cruise_mps = sc.speed_mps;
+    bool creep_given = false;
+    if (const json* c = top.optional("controller")) controller(*c, sc, creep_given);
+    // speed_to_stop() clamps between creep and cruise, so creep must not
+    // exceed cruise; a slow scenario lowers the default creep with it.
+    SpeedLimits& limits = sc.predictive.tracking.speed;
+    if (limits.creep_mps > sc.speed_mps) {
+      if (creep_given)
+        fail("controller.creep_speed", "must not exceed speed (" + fmt(sc.speed_mps) + " m/s), got " +
+                                           fmt(limits.creep_mps));
+      limits.creep_mps = sc.speed_mps;
+    }
+
+    if (const json* cp = top.optional("control_point"))
+      sc.predictive.tracking.control_offset_m = number(*cp, "control_point");
+
+    if (const json* p = top.optional("plant")) plant(*p, sc);
+
+    check_buildable(sc);
+    return sc;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
+    throw ScenarioError(source_, field, reason);
+  }
+
+  std::string string(const json& j, const std::string& field) const {
+    if (!j.is_string()) fail(field, "must be a string, got " + describe(j));
+    return j.get<std::string>();
+  }
+
+  double number(const json& j, const std::string& field) const {
+    // Booleans are not numbers here, although C++ would convert them.
+    if (!j.is_number()) fail(field, "must be a number, got " + describe(j));
+    const double v = j.get<double>();
+    // JSON has no NaN or infinity, but a literal like 1e400 overflows to inf.
+    if (!std::isfinite(v)) fail(field, "must be a finite number (the value is out of range)");
+    return v;
+  }
+
+  double positive(const json& j, const std::string& field, const char* unit) const {
+    const double v = number(j, field);
+    if (!(v > 0.0)) fail(field, std::string("must be a number > 0 (") + unit + "), got " + fmt(v));
+    return v;
+  }
+
+  bool boolean(const json& j, const std::string& field) const {
+    if (!j.is_boolean()) fail(field, "must be true or false, got " + describe(j));
+    return j.get<bool>();
+  }
+
+  int integer(const json& j, const std::string& field) const {
+    const double v = number(j, field);
+    // 10.0 is accepted: many tools write every number as a float.
+    if (v != std::floor(v) || std::abs(v) > std::numeric_limits<int>::max())
+      fail(field, "must be an integer, got " + fmt(v));
+    return static_cast<int>(v);
+  }
+
+  VehicleGeometry vehicle(const json& j) const {
+    const ObjectReader r(j, "vehicle", source_,
+                         {"tractor_wheelbase", "trailer_wheelbase", "hitch_offset", "max_steer",
+                          "max_steer_rate", "max_articulation"});
+    VehicleGeometry g;
+    g.tractor_wheelbase_m = number(r.required("tractor_wheelbase"), "vehicle.tractor_wheelbase");
+    g.trailer_wheelbase_m = number(r.required("trailer_wheelbase"), "vehicle.trailer_wheelbase");
+    g.hitch_offset_m = number(r.required("hitch_offset"), "vehicle.hitch_offset");
+    g.max_steer_rad = number(r.required("max_steer"), "vehicle.max_steer");
+    g.max_steer_rate_radps = number(r.required("max_steer_rate"), "vehicle.max_steer_rate");
+    if (const json* a = r.optional("max_articulation"))
+      g.max_articulation_rad = number(*a, "vehicle.max_articulation");
+    // The geometry owns its invariants; only the field name needs a prefix.
+    if (const std::string why = g.validate(); !why.empty()) {
+      const auto colon = why.find(": ");
+      if (colon == std::string::npos) fail("vehicle", why);
+      fail("vehicle." + why.substr(0, colon), why.substr(colon + 2));
+    }
+    return g;
+  }
+
+  std::vector<SegmentSpec> path(const json& j) const {
+    if (!j.is_array()) fail("path", "must be an array of segments, got " + describe(j));
+    if (j.empty()) fail("path", "needs at least one segment");
+    std::vector<SegmentSpec> specs;
+    specs.reserve(j.size());
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      const std::string field = "path[" + std::to_string(i) + "]";
+      const ObjectReader r(j[i], field, source_, {"direction", "knots"});
+      SegmentSpec spec;
+      const std::string dir = string(r.required("direction"), field + ".direction");
+      if (dir == "forward") spec.direction = Direction::kForward;
+      else if (dir == "backward") spec.direction = Direction::kBackward;
+      else fail(field + ".direction", "must be \"forward\" or \"backward\", got " + in_quotes(dir));
+
+      const json& knots = r.required("knots");
+      const std::string kfield = field + ".knots";
+      if (!knots.is_array()) fail(kfield, "must be an array of knots, got " + describe(knots));
+      if (knots.size() < 2)
+        fail(kfield, "a segment needs at least two knots, got " + std::to_string(knots.size()));
+      for (std::size_t k = 0; k < knots.size(); ++k) spec.knots.push_back(knot(knots[k], kfield, k));
+      specs.push_back(std::move(spec));
+    }
+    return specs;
+  }
+
+  Knot knot(const json& j, const std::string& kfield, std::size_t k) const {
+    const std::string field = kfield + "[" + std::to_string(k) + "]";
+    if (!j.is_array() || (j.size() != 3 && j.size() != 4))
+      fail(field, "must be [x, y, heading] or [x, y, heading, curvature], got " + describe(j));
+    auto at = [&](std::size_t i) { return number(j[i], field + "[" + std::to_string(i) + "]"); };
+    Knot knot;
+    knot.x_m = at(0);
+    knot.y_m = at(1);
+    knot.heading_rad = at(2);
+    knot.curvature_per_m = j.size() == 4 ? at(3) : 0.0;
+    return knot;
+  }
+
+  StartSpec start(const json& j, const VehicleGeometry& g) const {
+    const ObjectReader r(j, "start", source_, {"trailer", "tractor", "articulation", "steer"});
+    const bool trailer = r.has("trailer"), tractor = r.has("tractor");
+    if (trailer && tractor)
+      fail("start", "give exactly one of \"trailer\" or \"tractor\", not both");
+    if (!trailer && !tractor)
+      fail("start", "needs \"trailer\": [x, y, heading] (trailer axle centre) or \"tractor\": [x, y, heading]"
+                    " (tractor rear-axle centre)");
+    StartSpec s;
+    s.reference = trailer ? StartSpec::Reference::kTrailer : StartSpec::Reference::kTractor;
+    const std::string pfield = trailer ? "start.trailer" : "start.tractor";
+    const json& pose = r.required(trailer ? "trailer" : "tractor");
+    if (!pose.is_array() || pose.size() != 3) fail(pfield, "must be [x, y, heading], got " + describe(pose));
+    s.pose.x_m = number(pose[0], pfield + "[0]");
+    s.pose.y_m = number(pose[1], pfield + "[1]");
+    s.pose.heading_rad = number(pose[2], pfield + "[2]");
+
+    s.articulation_rad = number(r.required("articulation"), "start.articulation");
+    // Beyond pi the same configuration has two names; refuse rather than guess.
+    if (std::abs(s.articulation_rad) > kPi)
+      fail("start.articulation", "must be in [-pi, pi] rad, got " + fmt(s.articulation_rad));
+    if (const json* st = r.optional("steer")) {
+      s.steer_rad = number(*st, "start.steer");
+      if (std::abs(s.steer_rad) > g.max_steer_rad)
+        fail("start.steer", "must be within +-vehicle.max_steer (" + fmt(g.max_steer_rad) + " rad), got " +
+                                fmt(s.steer_rad));
+    }
+    return s;
+  }
+
+  void controller(const json& j, Scenario& sc, bool& creep_given) const {
+    const auto names = controller_names();
+    auto set_name = [&](const std::string& name, const std::string& field) {
+      if (std::find(names.begin(), names.end(), name) == names.end())
+        fail(field, "unknown controller " + in_quotes(name) + "; known: " + in_quotes_list(names));
+      sc.controller = name;
+    };
+    if (j.is_string()) {
+      set_name(j.get<std::string>(), "controller");
+      return;
+    }
+    if (!j.is_object()) fail("controller", "must be a controller name or an object, got " + describe(j));
+    const ObjectReader r(j, "controller", source_,
+                         {"name", "lateral_law", "minimiser", "rate_limited_prediction", "averaging",
+                          "horizon_steps", "horizon", "law_distance", "max_desired_articulation",
+                          "correction_enter", "correction_exit", "max_accel", "max_decel", "creep_speed",
+                          "stop_tolerance", "correction_speed_fraction"});
+    if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
+
+    PredictiveParams& p = sc.predictive;
+    // Ranges of the method's parameters are checked by PredictiveParams::resolved()
+    // in check_buildable(), so they are defined in one place.
+    if (const json* v = r.optional("lateral_law")) p.lateral_law = string(*v, "controller.lateral_law");
+    if (const json* v = r.optional("minimiser")) p.minimiser = string(*v, "controller.minimiser");
+    if (const json* v = r.optional("rate_limited_prediction"))
+      p.rate_limited_prediction = boolean(*v, "controller.rate_limited_prediction");
+    if (const json* v = r.optional("averaging")) {
+      const std::string a = string(*v, "controller.averaging");
+      if (a == "mean") p.averaging = Averaging::kMean;
+      else if (a == "terminal-articulation") p.averaging = Averaging::kTerminalArticulation;
+      else fail("controller.averaging", "must be \"mean\" or \"terminal-articulation\", got " + in_quotes(a));
+    }
+    if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");
+    if (const json* v = r.optional("horizon")) p.horizon_m = number(*v, "controller.horizon");
+    if (const json* v = r.optional("law_distance")) p.law_distance_m = number(*v, "controller.law_distance");
+    if (const json* v = r.optional("max_desired_articulation"))
+      p.max_desired_articulation_rad = number(*v, "controller.max_desired_articulation");
+    if (const json* v = r.optional("correction_enter"))
+      p.correction_enter_rad = number(*v, "controller.correction_enter");
+    if (const json* v = r.optional("correction_exit"))
+      p.correction_exit_rad = number(*v, "controller.correction_exit");
+
+    // The tracking and speed-profile fields are not checked by resolved().
+    SpeedLimits& limits = p.tracking.speed;
+    if (const json* v = r.optional("max_accel"))
+      limits.max_accel_mps2 = positive(*v, "controller.max_accel", "m/s^2");
+    if (const json* v = r.optional("max_decel"))
+      limits.max_decel_mps2 = positive(*v, "controller.max_decel", "m/s^2");
+    if (const json* v = r.optional("creep_speed")) {
+      limits.creep_mps = positive(*v, "controller.creep_speed", "m/s");
+      creep_given = true;
+    }
+    if (const json* v = r.optional("stop_tolerance"))
+      limits.stop_tolerance_m = positive(*v, "controller.stop_tolerance", "m");
+    if (const json* v = r.optional("correction_speed_fraction")) {
+      const double f = number(*v, "controller.correction_speed_fraction");
+      if (!(f > 0.0 && f <= 1.0))
+        fail("controller.correction_speed_fraction", "must be in (0, 1], got " + fmt(f));
+      p.tracking.correction_speed_fraction = f;
+    }
+  }
+
+  void plant(const json& j, Scenario& sc) const {
+    const auto names = plant_names();
+    auto set_name = [&](const std::string& name, const std::string& field) {
+      if (std::find(names.begin(), names.end(), name) == names.end())
+        fail(field, "unknown plant " + in_quotes(name) + "; known: " + in_quotes_list(names));
+      sc.plant = name;
+    };
+    if (j.is_string()) {
+      set_name(j.get<std::string>(), "plant");
+      return;
+    }
+    if (!j.is_object()) fail("plant", "must be a plant name or an object, got " + describe(j));
+    const ObjectReader r(j, "plant", source_, {"name", "step", "max_accel"});
+    if (const json* n = r.optional("name")) set_name(string(*n, "plant.name"), "plant.name");
+    if (const json* v = r.optional("step")) {
+      const double step = number(*v, "plant.step");
+      if (!(step >= kMinPlantStepS && step <= sc.control_period_s))
+        fail("plant.step", "must be in [" + fmt(kMinPlantStepS) + " s, control_period = " +
+                               fmt(sc.control_period_s) + " s], got " + fmt(step));
+      sc.kinematic.step_s = step;
+    }
+    if (const json* v = r.optional("max_accel"))
+      sc.kinematic.max_accel_mps2 = positive(*v, "plant.max_accel", "m/s^2");
+  }
+
+  // The scenario's name for a PredictiveParams member that resolved() reports.
+  static std::string controller_field(const std::string& member) {
+    if (member == "speed") return "speed";
+    std::string name = member;
+    for (const char* suffix : {"_m", "_rad"}) {
+      const std::string s = suffix;
+      if (name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0) {
+        name.erase(name.size() - s.size());
+        break;
+      }
+    }
+    return "controller." + name;
+  }
+
+  // Splits a core-library "field: reason" message.
+  static std::pair<std::string, std::string> split_reason(const std::string& what) {
+    const auto colon = what.find(": ");
+    if (colon == std::string::npos) return {"", what};
+    return {what.substr(0, colon), what.substr(colon + 2)};
+  }
+
+  // Everything the run will build must build now, so that an invalid
+  // scenario is refused before any output is written.
+  void check_buildable(const Scenario& sc) const {
+    std::optional<Path> built;
+    try {
+      built.emplace(sc.path);
+    } catch (const PathError& e) {
+      fail(e.field(), split_reason(e.what()).second);
+    }
+    try {
+      (void)sc.predictive.resolved(sc.vehicle);
+    } catch (const std::invalid_argument& e) {
+      const auto [member, reason] = split_reason(e.what());
+      fail(member.empty() ? std::string("controller") : controller_field(member), reason);
+    }
+    // A controller or plant may check more than the shared parameters.
+    try {
+      (void)make_controller(sc, *built);
+    } catch (const std::exception& e) {
+      const auto [member, reason] = split_reason(e.what());
+      fail(member.empty() || member == "controller" ? std::string("controller") : controller_field(member),
+           reason);
+    }
+    try {
+      (void)make_plant(sc);
+    } catch (const std::exception& e) {
+      const auto [member, reason] = split_reason(e.what());
+      fail("plant", member == "plant" ? reason : std::string(e.what()));
+    }
+  }
+
+  const std::string& source_;
+};
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& json_text, const std::string& source) {
+  const json doc = parse_json(json_text, source);
+  return ScenarioParser(source).parse(doc);
+}
+
+Scenario load_scenario_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw ScenarioError(path, "file", "cannot read: no such file");
+  if (fs::is_directory(st)) throw ScenarioError(path, "file", "cannot read: is a directory");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxFileBytes)
+    throw ScenarioError(path, "file", "is " + std::to_string(size) + " bytes; scenario files are limited to " +
+                                          std::to_string(kMaxFileBytes) + " bytes");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path, "file", "cannot read: permission denied or unreadable");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ScenarioError(path, "file", "cannot read: I/O error");
+  return parse_scenario(text.str(), path);
+}
+
+}  // namespace hitchpilot::io

@@ -1,0 +1,241 @@
+// The `hitchpilot` executable as a user runs it: exit statuses, what is (and
+// is not) written, and the messages.
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string templ = (fs::temp_directory_path() / "hitchpilot-cli-XXXXXX").string();
+    if (!::mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
+    path_ = templ;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct CliResult {
+  int status = -1;  // exit status, or -1 when the process did not exit normally
+  std::string out, err;
+};
+
+CliResult run_cli(const std::vector<std::string>& args, const fs::path& scratch) {
+  std::string cmd = shell_quote(HITCHPILOT_CLI);
+  for (const auto& a : args) cmd += " " + shell_quote(a);
+  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  cmd += " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
+  const int raw = std::system(cmd.c_str());
+  CliResult r;
+  r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
+// A short forward straight: a whole run takes milliseconds.
+const char* const kGoodScenario = R"({
+  "name": "cli-line",
+  "vehicle": {"tractor_wheelbase": 2.93, "trailer_wheelbase": 6.30, "hitch_offset": 0.14,
+              "max_steer": 0.6, "max_steer_rate": 0.698},
+  "path": [{"direction": "forward", "knots": [[0, 0, 0], [8, 0, 0]]}],
+  "start": {"trailer": [0, 0.1, 0], "articulation": 0},
+  "speed": 1.0,
+  "duration": 10.0
+})";
+
+fs::path write_file(const fs::path& dir, const std::string& name, const std::string& text) {
+  const fs::path p = dir / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string with(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) throw std::logic_error("test scenario lacks " + from);
+  return text.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+TEST(Cli, GoodScenarioExitsZeroAndWritesBothFiles) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out" / "line";
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string()}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::is_regular_file(out / "trace.csv"));
+  ASSERT_TRUE(fs::is_regular_file(out / "summary.json"));
+  const std::string trace = read_text(out / "trace.csv");
+  EXPECT_EQ(trace.rfind("t,x,y,heading,articulation,steer,speed,mode,lateral_error,heading_error", 0), 0u);
+  const auto summary = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(summary["scenario"], "cli-line");
+  EXPECT_TRUE(summary.contains("reached_end"));
+  // The human summary and the paths written go to stdout.
+  EXPECT_NE(r.out.find((out / "trace.csv").string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find((out / "summary.json").string()), std::string::npos) << r.out;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+}
+
+TEST(Cli, QuietPrintsNothing) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const CliResult r = run_cli({"run", scenario.string(), "--out", (tmp.path() / "o").string(), "--quiet"}, tmp.path());
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(Cli, BadScenarioExitsTwoAndCreatesNoOutput) {
+  TempDir tmp;
+  const fs::path scenario =
+      write_file(tmp.path(), "bad.json", with(kGoodScenario, "\"trailer_wheelbase\": 6.30", "\"trailer_wheelbase\": -6.3"));
+  const fs::path out = tmp.path() / "out";
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string()}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_NE(r.err.find("error: " + scenario.string() + ": vehicle.trailer_wheelbase: "), std::string::npos) << r.err;
+}
+
+TEST(Cli, UnknownFieldExitsTwoAndCreatesNoOutput) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "bad.json", with(kGoodScenario, "\"speed\"", "\"spede\""));
+  const fs::path out = tmp.path() / "out";
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string()}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_NE(r.err.find("spede"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MissingScenarioFileExitsTwo) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  const CliResult r = run_cli({"run", (tmp.path() / "nope.json").string(), "--out", out.string()}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_NE(r.err.find("nope.json: file: "), std::string::npos) << r.err;
+}
+
+TEST(Cli, UnknownControllerOverrideExitsTwoAndCreatesNoOutput) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  const CliResult r =
+      run_cli({"run", scenario.string(), "--out", out.string(), "--controller", "no-such"}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_NE(r.err.find("--controller"), std::string::npos) << r.err;
+}
+
+TEST(Cli, UnknownOptionExitsNonZero) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string(), "--frobnicate"}, tmp.path());
+  EXPECT_NE(r.status, 0);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_NE(r.err.find("--frobnicate"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MissingOutExitsNonZero) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const CliResult r = run_cli({"run", scenario.string()}, tmp.path());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+}
+
+TEST(Cli, NoSubcommandExitsNonZero) {
+  TempDir tmp;
+  EXPECT_NE(run_cli({}, tmp.path()).status, 0);
+  EXPECT_NE(run_cli({"simulate"}, tmp.path()).status, 0);
+}
+
+TEST(Cli, UnwritableOutputExitsOne) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path blocker = write_file(tmp.path(), "blocker", "a file, not a folder");
+  EXPECT_EQ(run_cli({"run", scenario.string(), "--out", blocker.string()}, tmp.path()).status, 1);
+  EXPECT_EQ(run_cli({"run", scenario.string(), "--out", (blocker / "sub").string()}, tmp.path()).status, 1);
+  EXPECT_EQ(read_text(blocker), "a file, not a folder");
+}
+
+TEST(Cli, JackknifeIsAResultAndExitsZero) {
+  TempDir tmp;
+  // Starting beyond any safe articulation range: the run ends at once, as a jackknife.
+  const fs::path scenario =
+      write_file(tmp.path(), "jk.json", with(kGoodScenario, "\"articulation\": 0", "\"articulation\": 1.55"));
+  const fs::path out = tmp.path() / "out";
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string()}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto summary = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(summary["jackknifed"], true);
+  EXPECT_EQ(summary["reached_end"], false);
+}
+
+TEST(Cli, ValidateReportsEachFile) {
+  TempDir tmp;
+  const fs::path good = write_file(tmp.path(), "good.json", kGoodScenario);
+  const fs::path bad = write_file(tmp.path(), "bad.json", with(kGoodScenario, "[8, 0, 0]", "[0, 0, 0]"));
+  const CliResult ok = run_cli({"validate", good.string()}, tmp.path());
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_NE(ok.out.find("OK"), std::string::npos) << ok.out;
+
+  const CliResult mixed = run_cli({"validate", good.string(), bad.string()}, tmp.path());
+  EXPECT_EQ(mixed.status, 2);
+  EXPECT_NE(mixed.out.find("OK " + good.string()), std::string::npos) << mixed.out;
+  EXPECT_NE(mixed.err.find("error: " + bad.string() + ": path[0].knots[1]: "), std::string::npos) << mixed.err;
+}
+
+TEST(Cli, ListPrintsControllersAndPlants) {
+  TempDir tmp;
+  const CliResult r = run_cli({"list"}, tmp.path());
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("lombard2026"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("kinematic"), std::string::npos) << r.out;
+}
+
+TEST(Cli, HelpAndVersionExitZero) {
+  TempDir tmp;
+  const CliResult help = run_cli({"--help"}, tmp.path());
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("run"), std::string::npos);
+  EXPECT_NE(help.out.find("Exit status"), std::string::npos) << help.out;
+  const CliResult run_help = run_cli({"run", "--help"}, tmp.path());
+  EXPECT_EQ(run_help.status, 0);
+  EXPECT_NE(run_help.out.find("trace.csv"), std::string::npos) << run_help.out;
+  EXPECT_NE(run_help.out.find("--out"), std::string::npos) << run_help.out;
+  const CliResult version = run_cli({"--version"}, tmp.path());
+  EXPECT_EQ(version.status, 0);
+  EXPECT_NE(version.out.find("hitchpilot"), std::string::npos) << version.out;
+}

@@ -1,0 +1,514 @@
+// Scenario files and run outputs: the public formats of scenario-format.md.
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hitchpilot/io/run_output.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
+#include "hitchpilot/sim/simulation.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using hitchpilot::io::ScenarioError;
+
+namespace {
+
+json minimal() {
+  return json::parse(R"({
+    "name": "line",
+    "vehicle": {"tractor_wheelbase": 2.93, "trailer_wheelbase": 6.30, "hitch_offset": 0.14,
+                "max_steer": 0.6, "max_steer_rate": 0.698},
+    "path": [{"direction": "forward", "knots": [[0.0, 0.0, 0.0], [8.0, 0.0, 0.0, 0.0]]}],
+    "start": {"trailer": [0.0, 0.2, 0.0], "articulation": 0.0},
+    "speed": 1.0,
+    "duration": 10.0
+  })");
+}
+
+hitchpilot::Scenario parse(const json& j) { return hitchpilot::io::parse_scenario(j.dump(), "test.json"); }
+
+// The field a refused scenario names, or "<accepted>" when it was not refused.
+std::string refused_field(const std::string& text) {
+  try {
+    hitchpilot::io::parse_scenario(text, "test.json");
+  } catch (const ScenarioError& e) {
+    return e.field();
+  }
+  return "<accepted>";
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string templ = (fs::temp_directory_path() / "hitchpilot-io-XXXXXX").string();
+    if (!::mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
+    path_ = templ;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST(ScenarioIo, MinimalScenarioParsesWithItsValues) {
+  const hitchpilot::Scenario sc = parse(minimal());
+  EXPECT_EQ(sc.name, "line");
+  EXPECT_DOUBLE_EQ(sc.vehicle.tractor_wheelbase_m, 2.93);
+  EXPECT_DOUBLE_EQ(sc.vehicle.trailer_wheelbase_m, 6.30);
+  EXPECT_DOUBLE_EQ(sc.vehicle.hitch_offset_m, 0.14);
+  EXPECT_DOUBLE_EQ(sc.vehicle.max_steer_rad, 0.6);
+  EXPECT_DOUBLE_EQ(sc.vehicle.max_steer_rate_radps, 0.698);
+  EXPECT_FALSE(sc.vehicle.max_articulation_rad.has_value());
+  ASSERT_EQ(sc.path.size(), 1u);
+  EXPECT_EQ(sc.path[0].direction, hitchpilot::Direction::kForward);
+  ASSERT_EQ(sc.path[0].knots.size(), 2u);
+  EXPECT_DOUBLE_EQ(sc.path[0].knots[1].x_m, 8.0);
+  EXPECT_DOUBLE_EQ(sc.path[0].knots[0].curvature_per_m, 0.0);  // omitted: 0
+  EXPECT_EQ(sc.start.reference, hitchpilot::StartSpec::Reference::kTrailer);
+  EXPECT_DOUBLE_EQ(sc.start.pose.y_m, 0.2);
+  EXPECT_DOUBLE_EQ(sc.start.articulation_rad, 0.0);
+  EXPECT_DOUBLE_EQ(sc.start.steer_rad, 0.0);
+  EXPECT_DOUBLE_EQ(sc.speed_mps, 1.0);
+  EXPECT_DOUBLE_EQ(sc.duration_s, 10.0);
+  // Defaults of the optional fields.
+  const hitchpilot::Scenario defaults;
+  EXPECT_EQ(sc.controller, defaults.controller);
+  EXPECT_EQ(sc.plant, defaults.plant);
+  EXPECT_DOUBLE_EQ(sc.control_period_s, 0.02);
+  EXPECT_DOUBLE_EQ(sc.predictive.tracking.control_offset_m, 0.0);
+  EXPECT_DOUBLE_EQ(sc.kinematic.step_s, defaults.kinematic.step_s);
+}
+
+TEST(ScenarioIo, SpecExampleParses) {
+  // The example of scenario-format.md, verbatim.
+  const hitchpilot::Scenario sc = hitchpilot::io::parse_scenario(R"({
+  "name": "docking",
+  "vehicle": {
+    "tractor_wheelbase": 2.93,
+    "trailer_wheelbase": 6.30,
+    "hitch_offset": 0.14,
+    "max_steer": 0.6,
+    "max_steer_rate": 0.698
+  },
+  "path": [
+    {"direction": "backward",
+     "knots": [[0.0, 0.0, 0.0, 0.0], [-20.0, -12.0, 1.5708, 0.0]]}
+  ],
+  "start": {"trailer": [1.0, 0.5, 0.0], "articulation": 0.0},
+  "speed": 1.0,
+  "duration": 150.0
+})",
+                                                                   "docking.json");
+  EXPECT_EQ(sc.path[0].direction, hitchpilot::Direction::kBackward);
+  EXPECT_DOUBLE_EQ(sc.path[0].knots[1].heading_rad, 1.5708);
+}
+
+TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
+  json j = minimal();
+  j["description"] = "every optional field";
+  j["vehicle"]["max_articulation"] = 1.2;
+  j["start"] = {{"tractor", {1.0, 2.0, 0.1}}, {"articulation", 0.05}, {"steer", -0.2}};
+  j["controller"] = {{"name", "lombard2026"},
+                     {"lateral_law", "curvature-based"},
+                     {"minimiser", "candidate-search"},
+                     {"rate_limited_prediction", true},
+                     {"averaging", "terminal-articulation"},
+                     {"max_accel", 0.6},
+                     {"horizon_steps", 12},
+                     {"horizon", 0.9},
+                     {"law_distance", 7.0},
+                     {"max_desired_articulation", 0.5},
+                     {"correction_enter", 0.4},
+                     {"correction_exit", 0.1},
+                     {"max_decel", 0.3},
+                     {"creep_speed", 0.04},
+                     {"stop_tolerance", 0.02},
+                     {"correction_speed_fraction", 0.5}};
+  j["control_point"] = -1.5;
+  j["control_period"] = 0.05;
+  j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
+  const hitchpilot::Scenario sc = parse(j);
+
+  EXPECT_DOUBLE_EQ(*sc.vehicle.max_articulation_rad, 1.2);
+  EXPECT_EQ(sc.start.reference, hitchpilot::StartSpec::Reference::kTractor);
+  EXPECT_DOUBLE_EQ(sc.start.pose.heading_rad, 0.1);
+  EXPECT_DOUBLE_EQ(sc.start.steer_rad, -0.2);
+  const hitchpilot::PredictiveParams& p = sc.predictive;
+  EXPECT_EQ(sc.controller, "lombard2026");
+  EXPECT_EQ(p.lateral_law, "curvature-based");
+  EXPECT_EQ(p.minimiser, "candidate-search");
+  EXPECT_TRUE(p.rate_limited_prediction);
+  EXPECT_EQ(p.horizon_steps, 12);
+  EXPECT_DOUBLE_EQ(*p.horizon_m, 0.9);
+  EXPECT_DOUBLE_EQ(*p.law_distance_m, 7.0);
+  EXPECT_DOUBLE_EQ(*p.max_desired_articulation_rad, 0.5);
+  EXPECT_DOUBLE_EQ(*p.correction_enter_rad, 0.4);
+  EXPECT_DOUBLE_EQ(*p.correction_exit_rad, 0.1);
+  EXPECT_EQ(p.averaging, hitchpilot::Averaging::kTerminalArticulation);
+  EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
+  EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
+  EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);
+  EXPECT_DOUBLE_EQ(p.tracking.speed.stop_tolerance_m, 0.02);
+  EXPECT_DOUBLE_EQ(p.tracking.speed.cruise_mps, 1.0);
+  EXPECT_DOUBLE_EQ(p.tracking.correction_speed_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(p.tracking.control_offset_m, -1.5);
+  EXPECT_DOUBLE_EQ(sc.control_period_s, 0.05);
+  EXPECT_EQ(sc.plant, "kinematic");
+  EXPECT_DOUBLE_EQ(sc.kinematic.step_s, 0.001);
+  EXPECT_DOUBLE_EQ(sc.kinematic.max_accel_mps2, 0.8);
+}
+
+TEST(ScenarioIo, ControllerAndPlantMayBeGivenByName) {
+  json j = minimal();
+  j["controller"] = "lombard2026";
+  j["plant"] = "kinematic";
+  const hitchpilot::Scenario sc = parse(j);
+  EXPECT_EQ(sc.controller, "lombard2026");
+  EXPECT_EQ(sc.plant, "kinematic");
+}
+
+TEST(ScenarioIo, SlowScenarioLowersTheDefaultCreepSpeed) {
+  // The stop profile clamps between creep and cruise; creep must not exceed cruise.
+  json j = minimal();
+  j["speed"] = 0.02;
+  const hitchpilot::Scenario sc = parse(j);
+  EXPECT_LE(sc.predictive.tracking.speed.creep_mps, 0.02);
+}
+
+TEST(ScenarioIo, ErrorMessageNamesFileAndField) {
+  json j = minimal();
+  j["vehicle"]["trailer_wheelbase"] = -6.3;
+  try {
+    hitchpilot::io::parse_scenario(j.dump(), "scenarios/docking.json");
+    FAIL() << "accepted a negative wheelbase";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.file(), "scenarios/docking.json");
+    EXPECT_EQ(e.field(), "vehicle.trailer_wheelbase");
+    EXPECT_EQ(std::string(e.what()).rfind("scenarios/docking.json: vehicle.trailer_wheelbase: ", 0), 0u)
+        << e.what();
+  }
+}
+
+TEST(ScenarioIo, UnreadableFileIsRefusedAsFile) {
+  try {
+    hitchpilot::io::load_scenario_file("/nonexistent/hitchpilot/scenario.json");
+    FAIL() << "read a missing file";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.field(), "file");
+  }
+}
+
+TEST(ScenarioIo, LoadsAFile) {
+  TempDir tmp;
+  const fs::path file = tmp.path() / "line.json";
+  std::ofstream(file) << minimal().dump(2);
+  EXPECT_EQ(hitchpilot::io::load_scenario_file(file.string()).name, "line");
+}
+
+// --- refused scenarios, one mutation of the minimal one each ---------------
+
+struct InvalidCase {
+  std::string label;
+  std::function<void(json&)> mutate;
+  std::string field;
+};
+
+// Test names show the label, not the bytes of the std::function.
+void PrintTo(const InvalidCase& c, std::ostream* os) { *os << c.label; }
+
+class ScenarioIoInvalid : public testing::TestWithParam<InvalidCase> {};
+
+TEST_P(ScenarioIoInvalid, RefusedNamingTheField) {
+  json j = minimal();
+  GetParam().mutate(j);
+  EXPECT_EQ(refused_field(j.dump()), GetParam().field);
+}
+
+std::vector<InvalidCase> invalid_cases() {
+  return {
+      {"missing_name", [](json& j) { j.erase("name"); }, "name"},
+      {"missing_vehicle", [](json& j) { j.erase("vehicle"); }, "vehicle"},
+      {"missing_max_steer", [](json& j) { j["vehicle"].erase("max_steer"); }, "vehicle.max_steer"},
+      {"missing_path", [](json& j) { j.erase("path"); }, "path"},
+      {"missing_start", [](json& j) { j.erase("start"); }, "start"},
+      {"missing_articulation", [](json& j) { j["start"].erase("articulation"); }, "start.articulation"},
+      {"missing_speed", [](json& j) { j.erase("speed"); }, "speed"},
+      {"missing_duration", [](json& j) { j.erase("duration"); }, "duration"},
+      {"missing_knots", [](json& j) { j["path"][0].erase("knots"); }, "path[0].knots"},
+      {"missing_direction", [](json& j) { j["path"][0].erase("direction"); }, "path[0].direction"},
+      {"name_not_string", [](json& j) { j["name"] = 3; }, "name"},
+      {"string_nan", [](json& j) { j["vehicle"]["max_steer"] = "NaN"; }, "vehicle.max_steer"},
+      {"bool_as_number", [](json& j) { j["speed"] = true; }, "speed"},
+      {"null_number", [](json& j) { j["duration"] = nullptr; }, "duration"},
+      {"vehicle_not_object", [](json& j) { j["vehicle"] = json::array({1, 2}); }, "vehicle"},
+      {"path_not_array", [](json& j) { j["path"] = json::object(); }, "path"},
+      {"path_empty", [](json& j) { j["path"] = json::array(); }, "path"},
+      {"negative_wheelbase", [](json& j) { j["vehicle"]["tractor_wheelbase"] = -2.93; },
+       "vehicle.tractor_wheelbase"},
+      {"zero_trailer_wheelbase", [](json& j) { j["vehicle"]["trailer_wheelbase"] = 0; },
+       "vehicle.trailer_wheelbase"},
+      {"zero_steer_rate", [](json& j) { j["vehicle"]["max_steer_rate"] = 0; }, "vehicle.max_steer_rate"},
+      {"max_articulation_too_big", [](json& j) { j["vehicle"]["max_articulation"] = 4.0; },
+       "vehicle.max_articulation"},
+      {"zero_speed", [](json& j) { j["speed"] = 0; }, "speed"},
+      {"negative_duration", [](json& j) { j["duration"] = -1; }, "duration"},
+      {"absurd_duration", [](json& j) { j["duration"] = 1e6; }, "duration"},
+      {"one_knot", [](json& j) { j["path"][0]["knots"] = json::parse("[[0, 0, 0]]"); }, "path[0].knots"},
+      {"repeated_knot", [](json& j) { j["path"][0]["knots"] = json::parse("[[0, 0, 0], [0, 0, 0]]"); },
+       "path[0].knots[1]"},
+      {"knot_too_short", [](json& j) { j["path"][0]["knots"][1] = json::parse("[8, 0]"); },
+       "path[0].knots[1]"},
+      {"knot_too_long", [](json& j) { j["path"][0]["knots"][1] = json::parse("[8, 0, 0, 0, 0]"); },
+       "path[0].knots[1]"},
+      {"knot_not_array", [](json& j) { j["path"][0]["knots"][0] = 5; }, "path[0].knots[0]"},
+      {"knot_value_string", [](json& j) { j["path"][0]["knots"][1][0] = "8"; }, "path[0].knots[1][0]"},
+      {"second_segment_bad_value",
+       [](json& j) {
+         j["path"].push_back(json::parse(R"({"direction": "backward", "knots": [[8, 0, 0], [0, 0, 0]]})"));
+         j["path"][1]["knots"][1][2] = "x";
+       },
+       "path[1].knots[1][2]"},
+      {"segments_not_joined",
+       [](json& j) {
+         j["path"].push_back(json::parse(R"({"direction": "backward", "knots": [[9, 0, 0], [0, 0, 0]]})"));
+       },
+       "path[1].knots[0]"},
+      {"unknown_top_level", [](json& j) { j["spede"] = 1.0; }, "spede"},
+      {"unknown_in_vehicle", [](json& j) { j["vehicle"]["mass"] = 1000; }, "vehicle.mass"},
+      {"unknown_in_segment", [](json& j) { j["path"][0]["speed"] = 2.0; }, "path[0].speed"},
+      {"unknown_in_start", [](json& j) { j["start"]["yaw"] = 0.0; }, "start.yaw"},
+      {"unknown_in_controller", [](json& j) { j["controller"] = {{"gain", 2.0}}; }, "controller.gain"},
+      {"unknown_in_plant", [](json& j) { j["plant"] = {{"noise", 0.1}}; }, "plant.noise"},
+      {"both_trailer_and_tractor", [](json& j) { j["start"]["tractor"] = {0.0, 0.0, 0.0}; }, "start"},
+      {"neither_trailer_nor_tractor", [](json& j) { j["start"].erase("trailer"); }, "start"},
+      {"start_pose_too_short", [](json& j) { j["start"]["trailer"] = {0.0, 0.0}; }, "start.trailer"},
+      {"start_steer_beyond_max", [](json& j) { j["start"]["steer"] = 0.7; }, "start.steer"},
+      {"start_articulation_beyond_pi", [](json& j) { j["start"]["articulation"] = 4.0; }, "start.articulation"},
+      {"bad_direction", [](json& j) { j["path"][0]["direction"] = "reverse"; }, "path[0].direction"},
+      {"bad_controller_name", [](json& j) { j["controller"] = "pid"; }, "controller"},
+      {"bad_controller_name_in_object", [](json& j) { j["controller"] = {{"name", "pid"}}; }, "controller.name"},
+      {"controller_wrong_type", [](json& j) { j["controller"] = 3; }, "controller"},
+      {"bad_lateral_law", [](json& j) { j["controller"] = {{"lateral_law", "stanley"}}; },
+       "controller.lateral_law"},
+      {"bad_minimiser", [](json& j) { j["controller"] = {{"minimiser", "newton"}}; }, "controller.minimiser"},
+      {"negative_horizon", [](json& j) { j["controller"] = {{"horizon", -1.0}}; }, "controller.horizon"},
+      {"fractional_horizon_steps", [](json& j) { j["controller"] = {{"horizon_steps", 2.5}}; },
+       "controller.horizon_steps"},
+      {"zero_horizon_steps", [](json& j) { j["controller"] = {{"horizon_steps", 0}}; },
+       "controller.horizon_steps"},
+      {"hysteresis_inverted", [](json& j) { j["controller"] = {{"correction_enter", 0.1}, {"correction_exit", 0.2}}; },
+       "controller.correction_exit"},
+      {"rate_limited_not_bool", [](json& j) { j["controller"] = {{"rate_limited_prediction", 1}}; },
+       "controller.rate_limited_prediction"},
+      {"creep_above_speed", [](json& j) { j["controller"] = {{"creep_speed", 2.0}}; }, "controller.creep_speed"},
+      {"bad_averaging", [](json& j) { j["controller"] = {{"averaging", "median"}}; }, "controller.averaging"},
+      {"negative_max_accel", [](json& j) { j["controller"] = {{"max_accel", -1.0}}; }, "controller.max_accel"},
+      {"zero_max_decel", [](json& j) { j["controller"] = {{"max_decel", 0.0}}; }, "controller.max_decel"},
+      {"correction_fraction_above_one", [](json& j) { j["controller"] = {{"correction_speed_fraction", 1.5}}; },
+       "controller.correction_speed_fraction"},
+      {"control_point_string", [](json& j) { j["control_point"] = "rear"; }, "control_point"},
+      {"zero_control_period", [](json& j) { j["control_period"] = 0.0; }, "control_period"},
+      {"long_control_period", [](json& j) { j["control_period"] = 2.0; }, "control_period"},
+      {"too_many_steps",
+       [](json& j) {
+         j["duration"] = 1e5;
+         j["control_period"] = 1e-4;
+       },
+       "duration"},
+      {"bad_plant_name", [](json& j) { j["plant"] = "gazebo"; }, "plant"},
+      {"plant_step_above_period", [](json& j) { j["plant"] = {{"step", 0.5}}; }, "plant.step"},
+      {"plant_step_tiny", [](json& j) { j["plant"] = {{"step", 1e-9}}; }, "plant.step"},
+      {"zero_plant_accel", [](json& j) { j["plant"] = {{"max_accel", 0}}; }, "plant.max_accel"},
+      {"description_not_string", [](json& j) { j["description"] = json::array(); }, "description"},
+  };
+}
+
+INSTANTIATE_TEST_SUITE_P(ScenarioIo, ScenarioIoInvalid, testing::ValuesIn(invalid_cases()),
+                         [](const testing::TestParamInfo<InvalidCase>& info) { return info.param.label; });
+
+// Refusals that a json value cannot express: they need the raw text.
+TEST(ScenarioIo, NumberBeyondDoubleIsRefusedAtItsField) {
+  std::string text = minimal().dump();
+  const std::string from = "\"speed\":1.0";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "\"speed\":1e400");
+  EXPECT_EQ(refused_field(text), "speed");
+
+  std::string knot = minimal().dump();
+  const std::string k = "[8.0,0.0,0.0,0.0]";
+  ASSERT_NE(knot.find(k), std::string::npos);
+  knot.replace(knot.find(k), k.size(), "[8.0,-1e400,0.0]");
+  EXPECT_EQ(refused_field(knot), "path[0].knots[1][1]");
+}
+
+TEST(ScenarioIo, InvalidJsonIsRefusedWithItsPosition) {
+  try {
+    hitchpilot::io::parse_scenario("{\"name\": NaN}", "t.json");
+    FAIL() << "accepted a NaN literal";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.field(), "json");
+    EXPECT_NE(std::string(e.what()).find("byte"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(refused_field(""), "json");
+  EXPECT_EQ(refused_field("[1, 2]"), "json");
+  EXPECT_EQ(refused_field("{\"name\": \"a\",}"), "json");
+}
+
+TEST(ScenarioIo, DuplicateKeyIsRefused) {
+  std::string text = minimal().dump();
+  text.insert(1, "\"speed\": 5.0, ");
+  EXPECT_EQ(refused_field(text), "speed");
+  std::string nested = minimal().dump();
+  const std::string v = "\"vehicle\":{";
+  nested.insert(nested.find(v) + v.size(), "\"max_steer\": 0.1, ");
+  EXPECT_EQ(refused_field(nested), "vehicle.max_steer");
+}
+
+TEST(ScenarioIo, ShippedScenariosAreValid) {
+  const fs::path dir = fs::path(HITCHPILOT_SOURCE_DIR) / "scenarios";
+  int count = 0;
+  if (fs::is_directory(dir)) {
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      if (entry.path().extension() != ".json") continue;
+      ++count;
+      EXPECT_NO_THROW(hitchpilot::io::load_scenario_file(entry.path().string())) << entry.path();
+    }
+  }
+  if (count == 0) GTEST_SKIP() << "no scenarios in " << dir;
+}
+
+// --- run outputs -------------------------------------------------------------
+
+namespace {
+
+hitchpilot::RunResult small_result() {
+  hitchpilot::RunResult r;
+  for (int i = 0; i < 3; ++i) {
+    hitchpilot::TraceRow row;
+    row.t_s = 0.02 * i;
+    row.state = {1.0 + i, 2.0, 0.1, -0.05};
+    row.steer_rad = 0.01;
+    row.speed_mps = -1.0;
+    row.mode = i == 2 ? hitchpilot::DrivingMode::kStopped : hitchpilot::DrivingMode::kBackward;
+    row.lateral_error_m = 0.123456789012;
+    row.heading_error_rad = -0.001;
+    row.segment = 1;
+    row.control_point = {5.0, 6.0, 0.2};
+    r.trace.push_back(row);
+  }
+  r.summary.scenario = "docking";
+  r.summary.controller = "lombard2026";
+  r.summary.plant = "kinematic";
+  r.summary.reached_end = true;
+  r.summary.sim_time_s = 0.04;
+  r.summary.corrections = 2;
+  r.summary.lateral_error = {0.01, 0.02, 0.003, 0.004};
+  r.summary.step_time_us = {5.0, 9.0};
+  r.summary.end_reason = "reached_end";
+  return r;
+}
+
+const char* const kSpecColumns = "t,x,y,heading,articulation,steer,speed,mode,lateral_error,heading_error";
+
+}  // namespace
+
+TEST(ScenarioIo, TraceCsvStartsWithTheSpecColumns) {
+  const std::string csv = hitchpilot::io::trace_csv(small_result());
+  std::istringstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind(kSpecColumns, 0), 0u) << header;
+  EXPECT_EQ(header, std::string(kSpecColumns) +
+                        ",steer_command,speed_command,articulation_target,segment,control_x,control_y");
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0], "0,1,2,0.1,-0.05,0.01,-1,backward,0.123456789,-0.001,0,0,0,1,5,6");
+  EXPECT_NE(rows[2].find(",stopped,"), std::string::npos);
+  // Same input, same bytes.
+  EXPECT_EQ(csv, hitchpilot::io::trace_csv(small_result()));
+}
+
+TEST(ScenarioIo, SummaryJsonHasTheSpecFields) {
+  const json j = json::parse(hitchpilot::io::summary_json(small_result().summary));
+  for (const char* key : {"scenario", "controller", "plant", "reached_end", "jackknifed", "sim_time", "corrections",
+                          "lateral_error", "heading_error", "step_time_us", "end_reason"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const char* group : {"lateral_error", "heading_error"})
+    for (const char* key : {"rms", "max_abs", "final", "steady_state"})
+      EXPECT_TRUE(j[group].contains(key)) << group << "." << key;
+  EXPECT_EQ(j["scenario"], "docking");
+  EXPECT_EQ(j["reached_end"], true);
+  EXPECT_EQ(j["jackknifed"], false);
+  EXPECT_EQ(j["corrections"], 2);
+  EXPECT_DOUBLE_EQ(j["sim_time"].get<double>(), 0.04);
+  EXPECT_DOUBLE_EQ(j["lateral_error"]["final"].get<double>(), 0.003);
+  EXPECT_DOUBLE_EQ(j["step_time_us"]["p99"].get<double>(), 9.0);
+  EXPECT_EQ(j["end_reason"], "reached_end");
+}
+
+TEST(ScenarioIo, HumanSummaryStatesTheResult) {
+  const std::string text = hitchpilot::io::human_summary(small_result().summary);
+  EXPECT_NE(text.find("reached the end"), std::string::npos) << text;
+  EXPECT_NE(text.find("mm"), std::string::npos) << text;
+  EXPECT_NE(text.find("mrad"), std::string::npos) << text;
+  hitchpilot::RunSummary jk = small_result().summary;
+  jk.jackknifed = true;
+  jk.reached_end = false;
+  EXPECT_NE(hitchpilot::io::human_summary(jk).find("JACKKNIFE"), std::string::npos);
+}
+
+TEST(ScenarioIo, WriteRunOutputCreatesBothFilesAndNoTemporaries) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "a" / "b";
+  hitchpilot::io::write_run_output(small_result(), out.string());
+  EXPECT_TRUE(fs::is_regular_file(out / "trace.csv"));
+  EXPECT_TRUE(fs::is_regular_file(out / "summary.json"));
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(out)) ++files;
+  EXPECT_EQ(files, 2);
+  EXPECT_EQ(read_text(out / "trace.csv"), hitchpilot::io::trace_csv(small_result()));
+  EXPECT_EQ(json::parse(read_text(out / "summary.json"))["scenario"], "docking");
+}
+
+TEST(ScenarioIo, WriteRunOutputFailureLeavesNothing) {
+  TempDir tmp;
+  const fs::path blocker = tmp.path() / "file";
+  std::ofstream(blocker) << "not a folder";
+  EXPECT_THROW(hitchpilot::io::write_run_output(small_result(), (blocker / "out").string()), std::runtime_error);
+  EXPECT_THROW(hitchpilot::io::write_run_output(small_result(), blocker.string()), std::runtime_error);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(tmp.path())) ++entries;
+  EXPECT_EQ(entries, 1);  // only the blocker
+}
+
+TEST(ScenarioIo, RealRunWritesOneRowPerStep) {
+  const hitchpilot::Scenario sc = parse(minimal());
+  const hitchpilot::RunResult r = hitchpilot::run_scenario(sc);
+  const std::string csv = hitchpilot::io::trace_csv(r);
+  const auto lines = std::count(csv.begin(), csv.end(), '\n');
+  EXPECT_EQ(static_cast<std::size_t>(lines), r.trace.size() + 1);
+  EXPECT_EQ(json::parse(hitchpilot::io::summary_json(r.summary))["scenario"], "line");
+}
