@@ -54,7 +54,7 @@ set_target_properties(hitchpilot_io PROPERTIES EXPORT_NAME io)
 
 # --- the command-line tool
 find_package(CLI11 2.1 REQUIRED)
-add_executable(hitchpilot_cli apps/cli/main.cpp)
+add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp)
 set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
 target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
 target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)
@@ -87,6 +87,11 @@ if(HITCHPILOT_BUILD_BENCHMARKS)
 endif()
 if(HITCHPILOT_BUILD_EXAMPLES)
   add_subdirectory(examples/embed)
+endif()
+
+# --- reports: HTML replay and static figures (cmake/report.cmake)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmake/report.cmake)
+  include(cmake/report.cmake)
 endif()
 
 # --- tools that regenerate the figures in docs/

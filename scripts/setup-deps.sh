@@ -2,7 +2,12 @@
 # Installs the Debian packages hitchpilot builds with. Idempotent; needs root
 # (or sudo) the first time on a fresh machine.
 set -euo pipefail
+# core build and tests
 packages=(cmake g++ make nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
+# the NMPC baseline
+packages+=(coinor-libipopt-dev pkg-config)
+# reports and figures (added by the report work)
+packages+=()
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

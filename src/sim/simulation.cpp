@@ -28,7 +28,8 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& name) {
   throw std::invalid_argument("plant: unknown plant \"" + n + "\"");
 }
 
-RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant) {
+RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant,
+                          const ProgressCallback& progress) {
   RunResult out;
   RunSummary& sum = out.summary;
   sum.scenario = sc.name;
@@ -114,6 +115,7 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
       break;
     }
     if (k == steps) break;
+    if (progress && k % 500 == 0) progress(t, sc.duration_s);
     plant.advance({cmd.steer_rad, cmd.speed_mps}, period);
   }
   sum.lateral_error = error_stats(ts, lat);
@@ -122,11 +124,12 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   return out;
 }
 
-RunResult run_scenario(const Scenario& sc, const std::string& controller_name, const std::string& plant_name) {
+RunResult run_scenario(const Scenario& sc, const std::string& controller_name, const std::string& plant_name,
+                       const ProgressCallback& progress) {
   const Path path(sc.path);
   auto controller = make_controller(sc, path, controller_name);
   auto plant = make_plant(sc, plant_name);
-  return run_closed_loop(sc, path, *controller, *plant);
+  return run_closed_loop(sc, path, *controller, *plant, progress);
 }
 
 }  // namespace hitchpilot

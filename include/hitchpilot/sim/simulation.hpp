@@ -3,6 +3,7 @@
 // plant integrates at its own finer step, and the control point's errors are
 // measured against the path by an evaluator independent of the controller.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,12 +59,17 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& plant_n
 std::vector<std::string> controller_names();
 std::vector<std::string> plant_names();
 
+/// Called now and then during a run with the simulated time reached and the
+/// scenario's duration, for progress displays. May be empty.
+using ProgressCallback = std::function<void(double sim_time_s, double duration_s)>;
+
 /// Runs the closed loop until the end of the path, a jackknife, a safe stop
 /// or the duration. Deterministic except for step_time_us.
-RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant);
+RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant,
+                          const ProgressCallback& progress = {});
 
 /// Convenience: builds path, controller and plant, then runs.
 RunResult run_scenario(const Scenario& sc, const std::string& controller_name = "",
-                       const std::string& plant_name = "");
+                       const std::string& plant_name = "", const ProgressCallback& progress = {});
 
 }  // namespace hitchpilot
