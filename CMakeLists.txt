@@ -25,12 +25,15 @@ add_library(hitchpilot
   src/control/prediction.cpp
   src/control/tracking_controller.cpp
   src/control/predictive_trailer_controller.cpp
+  src/control/baselines.cpp
   src/plant/kinematic_plant.cpp
   src/scenario/scenario.cpp
   src/metrics/metrics.cpp
   src/sim/simulation.cpp
+  src/sim/comparison.cpp
 )
 add_library(hitchpilot::hitchpilot ALIAS hitchpilot)
+include(cmake/nmpc.cmake)
 target_include_directories(hitchpilot PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -43,6 +46,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(hitchpilot_io
   src/io/scenario_json.cpp
   src/io/run_output.cpp
+  src/io/atomic_write.cpp
+  src/io/comparison_output.cpp
 )
 add_library(hitchpilot::io ALIAS hitchpilot_io)
 target_include_directories(hitchpilot_io PUBLIC
@@ -54,7 +59,7 @@ set_target_properties(hitchpilot_io PROPERTIES EXPORT_NAME io)
 
 # --- the command-line tool
 find_package(CLI11 2.1 REQUIRED)
-add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp)
+add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp apps/cli/cmd_compare.cpp)
 set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
 target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
 target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)

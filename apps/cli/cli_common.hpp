@@ -51,5 +51,6 @@ inline void print_error(const std::string& message) { std::cerr << "error: " << 
 using Action = std::function<int()>;
 
 void add_run_commands(CLI::App& app, Action& action);  // run, validate, list
+void add_compare_command(CLI::App& app, Action& action);
 
 }  // namespace hitchpilot::cli

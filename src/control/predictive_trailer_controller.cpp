@@ -37,6 +37,14 @@ std::unique_ptr<SteeringMinimiser> make_minimiser(const std::string& name, const
 
 }  // namespace
 
+double correction_gap(CorrectionTrigger trigger, double phi, double phi_des) {
+  if (trigger == CorrectionTrigger::kAbsolute) return std::abs(phi_des - phi);
+  // Reversing amplifies articulation: growing |phi| toward phi_des comes by
+  // itself, only the part of the change that must shrink |phi| is fought for.
+  const bool same_side = phi * phi_des > 0.0;
+  return same_side ? std::max(0.0, std::abs(phi) - std::abs(phi_des)) : std::abs(phi);
+}
+
 PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   PredictiveParams r = *this;
   const double L2 = g.trailer_wheelbase_m;
@@ -52,10 +60,12 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   if (!r.law_distance_m) r.law_distance_m = std::max(0.4 * L2, g.tractor_wheelbase_m);
   if (!r.max_desired_articulation_rad)
     r.max_desired_articulation_rad = std::min(articulation_with_reserve(g, 0.5), 0.7 * g.max_articulation());
-  if (!r.correction_enter_rad) r.correction_enter_rad = 0.8 * *r.max_desired_articulation_rad;
+  if (!r.correction_enter_rad) r.correction_enter_rad = 0.6 * *r.max_desired_articulation_rad;
   if (!r.correction_exit_rad) r.correction_exit_rad = 0.25 * *r.correction_enter_rad;
   require(std::isfinite(*r.horizon_m) && *r.horizon_m > 0.0, "horizon_m", "must be > 0");
   require(std::isfinite(*r.law_distance_m) && *r.law_distance_m > 0.0, "law_distance_m", "must be > 0");
+  require(std::isfinite(r.approach_angle_rad) && r.approach_angle_rad >= 0.0 && r.approach_angle_rad < 0.5 * kPi,
+          "approach_angle", "must be in [0, pi/2)");
   require(std::isfinite(*r.max_desired_articulation_rad) && *r.max_desired_articulation_rad > 0.0 &&
               *r.max_desired_articulation_rad <= g.max_articulation(),
           "max_desired_articulation", "must be in (0, the vehicle's max_articulation]");
@@ -79,7 +89,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
                                                          const PredictiveParams& params)
     : TrackingController(g, path, params.resolved(g).tracking),
       p_(params.resolved(g)),
-      law_(make_lateral_law(p_.lateral_law, *p_.law_distance_m)),
+      law_(make_lateral_law(p_.lateral_law, *p_.law_distance_m, p_.approach_angle_rad)),
       stage_(g, *law_, *p_.max_desired_articulation_rad),
       model_(g, p_.rate_limited_prediction),
       minimiser_(make_minimiser(p_.minimiser, g)),
@@ -101,7 +111,7 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   if (seg.direction() == Direction::kBackward) {
     const double phi_des = stage_.desired_articulation(
         {progress.projection(), &seg, travel_sign, travel_sign * p_.tracking.control_offset_m});
-    const double gap = std::abs(phi_des - m.state.articulation_rad);
+    const double gap = correction_gap(p_.correction_trigger, m.state.articulation_rad, phi_des);
     if (!correcting_ && gap > *p_.correction_enter_rad) correcting_ = true;
     else if (correcting_ && gap <= *p_.correction_exit_rad) correcting_ = false;
   } else {

@@ -235,4 +235,16 @@ void write_run_output(const RunResult& run, const std::string& dir) {
   }
 }
 
+void write_file_atomically(const std::string& path, std::string_view data) {
+  if (path.empty()) throw std::runtime_error("output file: empty path");
+  TempFile file{fs::path(path)};
+  file.write(data);
+  file.finish();
+  file.commit();
+}
+
+void write_run_scenario(const std::string& scenario_json_text, const std::string& dir) {
+  write_file_atomically((fs::path(dir) / kRunScenarioFile).string(), scenario_json_text);
+}
+
 }  // namespace hitchpilot::io

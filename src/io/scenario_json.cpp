@@ -423,9 +423,10 @@ class ScenarioParser {
     if (!j.is_object()) fail("controller", "must be a controller name or an object, got " + describe(j));
     const ObjectReader r(j, "controller", source_,
                          {"name", "lateral_law", "minimiser", "rate_limited_prediction", "averaging",
-                          "horizon_steps", "horizon", "law_distance", "max_desired_articulation",
-                          "correction_enter", "correction_exit", "max_accel", "max_decel", "creep_speed",
-                          "stop_tolerance", "correction_speed_fraction"});
+                          "horizon_steps", "horizon", "law_distance", "approach_angle",
+                          "max_desired_articulation", "correction_enter", "correction_exit",
+                          "correction_trigger", "max_accel", "max_decel", "creep_speed", "stop_tolerance",
+                          "correction_speed_fraction"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
 
     PredictiveParams& p = sc.predictive;
@@ -444,6 +445,14 @@ class ScenarioParser {
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");
     if (const json* v = r.optional("horizon")) p.horizon_m = number(*v, "controller.horizon");
     if (const json* v = r.optional("law_distance")) p.law_distance_m = number(*v, "controller.law_distance");
+    if (const json* v = r.optional("approach_angle"))
+      p.approach_angle_rad = number(*v, "controller.approach_angle");
+    if (const json* v = r.optional("correction_trigger")) {
+      const std::string t = string(*v, "controller.correction_trigger");
+      if (t == "shrink") p.correction_trigger = CorrectionTrigger::kShrink;
+      else if (t == "absolute") p.correction_trigger = CorrectionTrigger::kAbsolute;
+      else fail("controller.correction_trigger", "must be \"shrink\" or \"absolute\", got " + in_quotes(t));
+    }
     if (const json* v = r.optional("max_desired_articulation"))
       p.max_desired_articulation_rad = number(*v, "controller.max_desired_articulation");
     if (const json* v = r.optional("correction_enter"))

@@ -5,17 +5,27 @@
 
 namespace hitchpilot {
 
-RearWheelFeedbackLaw::RearWheelFeedbackLaw(double settle_distance_m)
-    : k_e_(1.0 / (settle_distance_m * settle_distance_m)), k_th_(2.0 / settle_distance_m) {}
+RearWheelFeedbackLaw::RearWheelFeedbackLaw(double settle_distance_m, double approach_max_rad)
+    : k_e_(1.0 / (settle_distance_m * settle_distance_m)), k_th_(2.0 / settle_distance_m),
+      approach_max_rad_(approach_max_rad) {}
 
 double RearWheelFeedbackLaw::travel_curvature(const LateralInput& in) const {
   const double e = in.at_point.lateral_error_m;
   const double th = in.at_point.heading_error_rad;
   const double kp = in.at_point.curvature_per_m;
-  const double sinc = std::abs(th) < 1e-6 ? 1.0 : std::sin(th) / th;
   // Near the centre of curvature the feed-forward term diverges: keep it bounded.
   const double denom = std::max(1.0 - kp * e, 0.2);
-  return kp * std::cos(th) / denom - k_th_ * th - k_e_ * sinc * e;
+  const double feed_forward = kp * std::cos(th) / denom;
+  if (approach_max_rad_ <= 0.0) {
+    const double sinc = std::abs(th) < 1e-6 ? 1.0 : std::sin(th) / th;
+    return feed_forward - k_th_ * th - k_e_ * sinc * e;
+  }
+  // The same linearisation written as a heading target, -k_e e / k_th near
+  // the path, saturated at the approach angle: far from the path the law
+  // asks for a steady approach rather than a heading it would overshoot.
+  const double slope = k_e_ / k_th_;
+  const double th_ref = -approach_max_rad_ * std::tanh(slope * e / approach_max_rad_);
+  return feed_forward - k_th_ * (th - th_ref);
 }
 
 CurvatureBasedLaw::CurvatureBasedLaw(double target_distance_m, double lookahead_m)
@@ -46,9 +56,9 @@ double GuidePointLaw::travel_curvature(const LateralInput& in) const {
   return -(e / lambda_m_ + std::sin(th)) / (l * std::cos(th));
 }
 
-std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double scale_m) {
-  if (name == "rear-wheel-feedback") return std::make_unique<RearWheelFeedbackLaw>(scale_m);
-  if (name == "guide-point") return std::make_unique<GuidePointLaw>(scale_m);
+std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double scale_m, double approach_max_rad) {
+  if (name == "rear-wheel-feedback") return std::make_unique<RearWheelFeedbackLaw>(scale_m, approach_max_rad);
+  if (name == "guide-point") return std::make_unique<GuidePointLaw>(scale_m, approach_max_rad);
   if (name == "curvature-based") return std::make_unique<CurvatureBasedLaw>(scale_m, 0.5 * scale_m);
   return nullptr;
 }

@@ -4,12 +4,15 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "hitchpilot/control/baselines.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/path/path_progress.hpp"
 
 namespace hitchpilot {
 
-std::vector<std::string> controller_names() { return {"lombard2026"}; }
+std::vector<std::string> controller_names() {
+  return {"lombard2026", "pure-pursuit", "stanley", "pure-pursuit-trailer", "stanley-trailer"};
+}
 std::vector<std::string> plant_names() { return {"kinematic"}; }
 
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path, const std::string& name) {
@@ -19,6 +22,10 @@ std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path
     p.tracking.speed.cruise_mps = sc.speed_mps;
     return std::make_unique<PredictiveTrailerController>(sc.vehicle, path, p);
   }
+  BaselineParams b = sc.baseline;
+  b.tracking = sc.predictive.tracking;
+  b.tracking.speed.cruise_mps = sc.speed_mps;
+  if (auto c = make_baseline_controller(n, sc.vehicle, path, b)) return c;
   throw std::invalid_argument("controller: unknown controller \"" + n + "\"");
 }
 

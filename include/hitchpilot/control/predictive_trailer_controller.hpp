@@ -12,6 +12,19 @@
 
 namespace hitchpilot {
 
+/// What the driving-mode statechart compares with T_u and T_l.
+enum class CorrectionTrigger {
+  /// |phi_des - phi|, the paper's statechart.
+  kAbsolute,
+  /// Only the articulation reversing has to take back: |phi| - |phi_des| on
+  /// the same side, |phi| across zero. Growing |phi| toward phi_des needs no
+  /// correction, since reversing amplifies articulation by itself.
+  kShrink,
+};
+
+/// The deviation the statechart watches, for a trigger.
+double correction_gap(CorrectionTrigger trigger, double phi_rad, double phi_des_rad);
+
 /// Parameters of the method. Every optional one is derived from the geometry
 /// and speed by resolve() when left empty, so one set of defaults serves every
 /// vehicle (see docs/controller.md for the derivations and the sweep behind them).
@@ -24,9 +37,13 @@ struct PredictiveParams {
   int horizon_steps = 10;                   ///< N
   std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel
   std::optional<double> law_distance_m;     ///< the lateral law's distance scale
+  /// Largest approach angle the rear-wheel-feedback law asks for far from the
+  /// path (0: Samson's law unmodified).
+  double approach_angle_rad = 0.2;
   std::optional<double> max_desired_articulation_rad;  ///< limit on phi_des
   std::optional<double> correction_enter_rad;  ///< T_u
   std::optional<double> correction_exit_rad;   ///< T_l
+  CorrectionTrigger correction_trigger = CorrectionTrigger::kShrink;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and

@@ -3,6 +3,7 @@
 // scenario-format.md fixes them, plus a human summary for terminals.
 
 #include <string>
+#include <string_view>
 
 #include "hitchpilot/sim/simulation.hpp"
 
@@ -16,5 +17,19 @@ std::string human_summary(const RunSummary& summary);
 /// complete or none is left behind (temporary files, then rename). Throws
 /// std::runtime_error naming the path on failure.
 void write_run_output(const RunResult& run, const std::string& dir);
+
+/// Writes `data` to `path` under a temporary name, then renames it into place,
+/// so a reader never sees a half-written file. Throws std::runtime_error
+/// naming the path on failure.
+void write_file_atomically(const std::string& path, std::string_view data);
+
+/// Name of the optional copy of the scenario in a run folder (the spec allows
+/// extra files): `hitchpilot report` and `plot` read the path and the vehicle
+/// from it.
+inline constexpr const char* kRunScenarioFile = "scenario.json";
+
+/// Writes `scenario_json_text` (the scenario file as read and validated) to
+/// DIR/scenario.json, atomically. `dir` must exist (write_run_output first).
+void write_run_scenario(const std::string& scenario_json_text, const std::string& dir);
 
 }  // namespace hitchpilot::io

@@ -40,14 +40,17 @@ class LateralLaw {
 /// kappa = k_p cos(th)/(1 - k_p e) - k_th th - k_e sinc(th) e, where the gains
 /// put the linearised error on a critically damped response over distance:
 /// e'' + (2/lambda) e' + (1/lambda^2) e = 0 (primes: d/ds).
+/// With approach_max_rad > 0 the error term becomes a heading target that
+/// saturates at that approach angle (same linearisation, no overshoot from a
+/// large offset); 0 keeps Samson's law as published.
 class RearWheelFeedbackLaw final : public LateralLaw {
  public:
-  explicit RearWheelFeedbackLaw(double settle_distance_m);
+  explicit RearWheelFeedbackLaw(double settle_distance_m, double approach_max_rad = 0.0);
   std::string_view name() const override { return "rear-wheel-feedback"; }
   double travel_curvature(const LateralInput& in) const override;
 
  private:
-  double k_e_, k_th_;
+  double k_e_, k_th_, approach_max_rad_;
 };
 
 /// A curvature-based law after Lombard et al. (2020): pure-pursuit geometry
@@ -74,7 +77,8 @@ class CurvatureBasedLaw final : public LateralLaw {
 /// falls back to rear-wheel feedback.
 class GuidePointLaw final : public LateralLaw {
  public:
-  explicit GuidePointLaw(double settle_distance_m) : lambda_m_(settle_distance_m), fallback_(settle_distance_m) {}
+  GuidePointLaw(double settle_distance_m, double approach_max_rad)
+      : lambda_m_(settle_distance_m), fallback_(settle_distance_m, approach_max_rad) {}
   std::string_view name() const override { return "guide-point"; }
   double travel_curvature(const LateralInput& in) const override;
 
@@ -85,7 +89,9 @@ class GuidePointLaw final : public LateralLaw {
 
 /// Builds a law by name ("rear-wheel-feedback", "curvature-based",
 /// "guide-point") with its distance scale; nullptr for an unknown name.
-std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double distance_scale_m);
+/// approach_max_rad: see RearWheelFeedbackLaw (used by the laws that have it).
+std::unique_ptr<LateralLaw> make_lateral_law(std::string_view name, double distance_scale_m,
+                                             double approach_max_rad = 0.0);
 
 /// Maps the law's curvature to a desired articulation, limited to the safe range.
 class TrailerLateralStage {

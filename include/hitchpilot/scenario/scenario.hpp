@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "hitchpilot/control/baselines.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/path/path.hpp"
 #include "hitchpilot/plant/plant.hpp"
@@ -33,7 +34,10 @@ struct Scenario {
   std::string controller = "lombard2026";
   std::string plant = "kinematic";
   double control_period_s = 0.02;
-  PredictiveParams predictive;          ///< Overrides for the paper's method.
+  /// Overrides for the paper's method; its `tracking` part (control point,
+  /// speed limits) serves every controller.
+  PredictiveParams predictive;
+  BaselineParams baseline;              ///< Overrides for the classical peers.
   KinematicPlant::Settings kinematic;   ///< Kinematic plant settings.
 };
 

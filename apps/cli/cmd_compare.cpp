@@ -1,0 +1,140 @@
+// `hitchpilot compare`: every scenario with every controller on one plant.
+
+#include <unistd.h>
+
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli_common.hpp"
+#include "hitchpilot/io/comparison_output.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
+#include "hitchpilot/sim/comparison.hpp"
+
+namespace hitchpilot::cli {
+
+namespace {
+
+struct CompareOptions {
+  std::vector<std::string> scenarios;
+  std::string controllers;
+  std::string plant;
+  std::string out_dir;
+  bool quiet = false;
+};
+
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// Where a figure was measured: cores and processor model, as the docs require.
+std::string machine_line() {
+  std::string model = "unknown processor";
+  std::ifstream cpu("/proc/cpuinfo");
+  for (std::string line; std::getline(cpu, line);)
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  return std::to_string(std::thread::hardware_concurrency()) + " cores, " + model;
+}
+
+int compare_command(const CompareOptions& o) {
+  const std::vector<std::string> controllers =
+      o.controllers.empty() ? hitchpilot::controller_names() : split_commas(o.controllers);
+  const auto known = hitchpilot::controller_names();
+  for (const std::string& c : controllers)
+    if (!contains(known, c)) {
+      print_error("--controllers: unknown controller \"" + c + "\"; known: " + join(known));
+      return kExitInvalidInput;
+    }
+  if (!o.plant.empty() && !contains(hitchpilot::plant_names(), o.plant)) {
+    print_error("--plant: unknown plant \"" + o.plant + "\"; known: " + join(hitchpilot::plant_names()));
+    return kExitInvalidInput;
+  }
+  // Every input is checked before anything runs, so a typo in the last file
+  // does not cost a long comparison.
+  std::vector<hitchpilot::Scenario> scenarios;
+  for (const std::string& f : o.scenarios) {
+    try {
+      scenarios.push_back(hitchpilot::io::load_scenario_file(f));
+    } catch (const hitchpilot::io::ScenarioError& e) {
+      print_error(e.what());
+      return kExitInvalidInput;
+    }
+  }
+  std::error_code ec;
+  if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
+    print_error("--out " + o.out_dir + ": exists and is not a folder");
+    return kExitFailure;
+  }
+
+  const bool show_progress = !o.quiet && ::isatty(STDERR_FILENO);
+  std::vector<hitchpilot::ComparisonRow> rows;
+  const std::size_t total = scenarios.size() * controllers.size();
+  for (const hitchpilot::Scenario& sc : scenarios) {
+    for (const std::string& c : controllers) {
+      const std::string label = "[" + std::to_string(rows.size() + 1) + "/" + std::to_string(total) + "] " +
+                                sc.name + " with " + c;
+      auto progress = [&](double t, double duration) {
+        if (show_progress)
+          std::fprintf(stderr, "\r%s: %3.0f%%", label.c_str(), 100.0 * std::min(1.0, t / duration));
+      };
+      try {
+        rows.push_back(hitchpilot::compare_one(sc, c, o.plant, progress));
+      } catch (const std::invalid_argument& e) {
+        if (show_progress) std::fprintf(stderr, "\n");
+        print_error(sc.name + ": " + c + ": " + e.what());
+        return kExitInvalidInput;
+      }
+      if (show_progress) std::fprintf(stderr, "\r%s: done\033[K\n", label.c_str());
+    }
+  }
+  try {
+    hitchpilot::io::write_comparison(rows, machine_line(), o.out_dir);
+  } catch (const std::exception& e) {
+    print_error(std::string("cannot write the comparison: ") + e.what());
+    return kExitFailure;
+  }
+  if (!o.quiet) {
+    std::cout << hitchpilot::io::comparison_markdown(rows, machine_line());
+    const std::filesystem::path dir(o.out_dir);
+    std::cout << "wrote " << (dir / "comparison.csv").string() << "\nwrote " << (dir / "comparison.md").string()
+              << "\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_compare_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<CompareOptions>();
+  CLI::App* cmd = app.add_subcommand("compare", "Run scenarios with several controllers; write a comparison table");
+  cmd->add_option("scenarios", o->scenarios, "Scenario files (JSON)")->required()->type_name("SCENARIO.json");
+  cmd->add_option("--controllers,-c", o->controllers,
+                  "Comma-separated controller names (default: all; names: `hitchpilot list`)")
+      ->type_name("A,B,...");
+  cmd->add_option("--plant", o->plant, "Plant for every run (default: each scenario's own)")->type_name("NAME");
+  cmd->add_option("--out,-o", o->out_dir, "Output folder for comparison.csv and comparison.md")
+      ->required()
+      ->type_name("DIR");
+  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
+  cmd->footer(std::string("Writes DIR/comparison.csv (one row per scenario and controller: outcome, lateral and\n"
+                          "heading error rms/max/steady/final, corrections, rms steering rate, controller call\n"
+                          "time median/p99 in us) and DIR/comparison.md (the same as one Markdown table per\n"
+                          "scenario), and prints the Markdown. Runs are sequential so call times are not\n"
+                          "disturbed by each other. Progress is shown on a terminal.\n") +
+              kUnitsText + kExitCodesText +
+              "\nExample:\n  hitchpilot compare scenarios/*.json --controllers lombard2026,pure-pursuit-trailer "
+              "--out out/compare\n");
+  cmd->callback([&action, o] { action = [o] { return compare_command(*o); }; });
+}
+
+}  // namespace hitchpilot::cli

@@ -1,0 +1,451 @@
+// The NMPC baseline controller: references along the path, the IPOPT adapter
+// of the transcription, warm starts and the fallback when a solve fails.
+
+#include "hitchpilot/control/nmpc_controller.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "hitchpilot/vehicle/steering_actuator.hpp"
+
+namespace hitchpilot {
+
+namespace {
+
+void require(bool ok, const char* field, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
+}
+
+bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
+
+nmpc::Transcription::Config transcription_config(const VehicleGeometry& g, const NmpcParams& p) {
+  nmpc::Transcription::Config c;
+  c.geometry = g;
+  c.steps = p.horizon_steps;
+  c.step_s = p.step_s();
+  c.substeps = p.substeps;
+  c.control_offset_m = p.tracking.control_offset_m;
+  c.articulation_bound_rad = *p.max_articulation_rad;
+  c.curvature_corrected_errors = p.curvature_corrected_errors;
+  c.weights = p.weights;
+  return c;
+}
+
+}  // namespace
+
+NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
+  NmpcParams r = *this;
+  const double cruise = r.tracking.speed.cruise_mps;
+  require(std::isfinite(cruise) && cruise > 0.0, "speed", "must be > 0");
+  require(horizon_steps >= 2 && horizon_steps <= 200, "horizon_steps", "must be an integer in [2, 200]");
+  if (!r.horizon_s) {
+    // Long enough to see the trailer's own response in reverse (a distance
+    // of the order of its wheelbase) and to sweep the steering a few times
+    // at the rate limit; docs/nmpc.md, "Horizon".
+    const double sweep_s = g.max_steer_rad / g.max_steer_rate_radps;
+    const double along_m = 0.8 * (g.trailer_wheelbase_m + std::abs(g.hitch_offset_m));
+    r.horizon_s = std::max(along_m / cruise, 3.0 * sweep_s);
+  }
+  require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0, "horizon", "must be > 0 s");
+  if (r.substeps == 0) r.substeps = std::max(1, static_cast<int>(std::ceil(cruise * r.step_s() / 0.25 - 1e-9)));
+  require(r.substeps >= 1 && r.substeps <= 50, "substeps", "must be 0 (auto) or in [1, 50]");
+  if (!r.max_articulation_rad) r.max_articulation_rad = 0.9 * g.max_articulation();
+  require(std::isfinite(*r.max_articulation_rad) && *r.max_articulation_rad > 0.0 &&
+              *r.max_articulation_rad <= g.max_articulation(),
+          "max_articulation", "must be in (0, the vehicle's max_articulation]");
+  require(std::isfinite(r.control_period_s) && r.control_period_s > 0.0, "control_period", "must be > 0");
+  const NmpcWeights& w = r.weights;
+  require(finite_nonnegative(w.lateral) && finite_nonnegative(w.heading) && finite_nonnegative(w.steer_rate) &&
+              finite_nonnegative(w.terminal_lateral) && finite_nonnegative(w.terminal_heading) &&
+              finite_nonnegative(w.terminal_articulation),
+          "weights", "must be finite and >= 0");
+  require(w.steer_rate > 0.0, "weights.steer_rate", "must be > 0 (the problem needs it to be well posed)");
+  const NmpcSolverOptions& s = r.solver;
+  require(s.max_iter >= 1, "solver.max_iter", "must be >= 1");
+  require(std::isfinite(s.tolerance) && s.tolerance > 0.0, "solver.tolerance", "must be > 0");
+  require(std::isfinite(s.acceptable_tolerance) && s.acceptable_tolerance > 0.0, "solver.acceptable_tolerance",
+          "must be > 0");
+  require(std::isfinite(s.max_cpu_time_s) && s.max_cpu_time_s > 0.0, "solver.max_cpu_time", "must be > 0");
+  require(std::isfinite(s.warm_start_mu) && s.warm_start_mu > 0.0, "solver.warm_start_mu", "must be > 0");
+  return r;
+}
+
+// ---- IPOPT ----------------------------------------------------------------
+
+namespace {
+
+/// The transcription as an IPOPT TNLP. The starting point comes from the
+/// controller's guess vectors; the solution is copied out in finalize_solution.
+class NmpcTnlp final : public Ipopt::TNLP {
+ public:
+  using Index = Ipopt::Index;
+  using Number = Ipopt::Number;
+
+  explicit NmpcTnlp(nmpc::Transcription& tr) : tr_(tr) {
+    const auto n = static_cast<std::size_t>(tr.n()), m = static_cast<std::size_t>(tr.m());
+    x.assign(n, 0.0), z_l.assign(n, 0.0), z_u.assign(n, 0.0), lambda.assign(m, 0.0);
+  }
+
+  // Starting point, set by the controller before each solve.
+  const double* start_x = nullptr;
+  const double* start_z_l = nullptr;
+  const double* start_z_u = nullptr;
+  const double* start_lambda = nullptr;
+  // Result.
+  std::vector<double> x, z_l, z_u, lambda;
+  Ipopt::SolverReturn status = Ipopt::INTERNAL_ERROR;
+  bool finalized = false;
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
+    n = tr_.n(), m = tr_.m();
+    nnz_jac_g = tr_.jacobian_nonzeros(), nnz_h_lag = tr_.hessian_nonzeros();
+    style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l, Number* g_u) override {
+    tr_.bounds(x_l, x_u, g_l, g_u);
+    return true;
+  }
+  bool get_starting_point(Index n, bool init_x, Number* x0, bool init_z, Number* zl, Number* zu, Index m,
+                          bool init_lambda, Number* lam) override {
+    const auto nn = static_cast<std::size_t>(n), mm = static_cast<std::size_t>(m);
+    if (init_x) std::copy(start_x, start_x + nn, x0);
+    if (init_z) std::copy(start_z_l, start_z_l + nn, zl), std::copy(start_z_u, start_z_u + nn, zu);
+    if (init_lambda) std::copy(start_lambda, start_lambda + mm, lam);
+    finalized = false;
+    derivatives_valid_ = false;
+    return true;
+  }
+  bool eval_f(Index, const Number* w, bool new_x, Number& f) override {
+    touch(new_x);
+    f = tr_.objective(w);
+    return std::isfinite(f);
+  }
+  bool eval_grad_f(Index, const Number* w, bool new_x, Number* grad) override {
+    differentiate(w, new_x);
+    tr_.objective_gradient(grad);
+    return true;
+  }
+  bool eval_g(Index, const Number* w, bool new_x, Index, Number* g) override {
+    touch(new_x);
+    tr_.constraints(w, g);
+    return true;
+  }
+  bool eval_jac_g(Index, const Number* w, bool new_x, Index, Index, Index* rows, Index* cols,
+                  Number* values) override {
+    if (!values) {
+      tr_.jacobian_structure(rows, cols);
+      return true;
+    }
+    differentiate(w, new_x);
+    tr_.jacobian_values(values);
+    return true;
+  }
+  bool eval_h(Index, const Number* w, bool new_x, Number obj_factor, Index, const Number* lam, bool, Index,
+              Index* rows, Index* cols, Number* values) override {
+    if (!values) {
+      tr_.hessian_structure(rows, cols);
+      return true;
+    }
+    differentiate(w, new_x);
+    tr_.hessian_values(obj_factor, lam, values);
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn s, Index n, const Number* w, const Number* zl, const Number* zu,
+                         Index m, const Number*, const Number* lam, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    status = s;
+    const auto nn = static_cast<std::size_t>(n), mm = static_cast<std::size_t>(m);
+    std::copy(w, w + nn, x.begin());
+    std::copy(zl, zl + nn, z_l.begin());
+    std::copy(zu, zu + nn, z_u.begin());
+    std::copy(lam, lam + mm, lambda.begin());
+    finalized = true;
+  }
+
+ private:
+  void touch(bool new_x) {
+    if (new_x) derivatives_valid_ = false;
+  }
+  void differentiate(const Number* w, bool new_x) {
+    touch(new_x);
+    if (!derivatives_valid_) tr_.differentiate(w);
+    derivatives_valid_ = true;
+  }
+
+  nmpc::Transcription& tr_;
+  bool derivatives_valid_ = false;
+};
+
+}  // namespace
+
+struct NmpcController::Solver {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  Ipopt::SmartPtr<NmpcTnlp> nlp;
+};
+
+// ---- the controller ---------------------------------------------------------
+
+NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const NmpcParams& params)
+    : TrackingController(g, path, params.resolved(g).tracking),
+      p_(params.resolved(g)),
+      tr_(transcription_config(g, p_)),
+      solver_(std::make_unique<Solver>()) {
+  const auto n = static_cast<std::size_t>(tr_.n()), m = static_cast<std::size_t>(tr_.m());
+  plan_w_.assign(n, 0.0), plan_zl_.assign(n, 0.0), plan_zu_.assign(n, 0.0), plan_lambda_.assign(m, 0.0);
+  guess_w_ = plan_w_, guess_zl_ = plan_zl_, guess_zu_ = plan_zu_, guess_lambda_ = plan_lambda_;
+  residual_.assign(m, 0.0);
+  stats_.solve_time_us.reserve(1 << 14);
+  period_s_ = p_.control_period_s;
+
+  const NmpcSolverOptions& s = p_.solver;
+  solver_->app = new Ipopt::IpoptApplication(s.print_level > 0, false);
+  Ipopt::SmartPtr<Ipopt::OptionsList> o = solver_->app->Options();
+  o->SetIntegerValue("print_level", s.print_level);
+  o->SetStringValue("sb", "yes");
+  o->SetIntegerValue("max_iter", s.max_iter);
+  o->SetNumericValue("tol", s.tolerance);
+  o->SetNumericValue("acceptable_tol", s.acceptable_tolerance);
+  o->SetNumericValue("max_cpu_time", s.max_cpu_time_s);
+  o->SetStringValue("hessian_approximation", s.exact_hessian ? "exact" : "limited-memory");
+  o->SetStringValue("mu_strategy", "monotone");
+  // Warm starts: keep the shifted plan where it is instead of pushing it
+  // away from its active bounds.
+  o->SetNumericValue("warm_start_bound_push", 1e-6);
+  o->SetNumericValue("warm_start_bound_frac", 1e-6);
+  o->SetNumericValue("warm_start_slack_bound_push", 1e-6);
+  o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
+  o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
+  if (solver_->app->Initialize("") != Ipopt::Solve_Succeeded)
+    throw std::runtime_error("nmpc: IPOPT failed to initialise");
+  solver_->nlp = new NmpcTnlp(tr_);
+}
+
+NmpcController::~NmpcController() = default;
+
+void NmpcController::on_reset() {
+  have_plan_ = false;
+  seen_measurement_ = false;
+  period_s_ = p_.control_period_s;
+}
+
+void NmpcController::build_references(const PathProgress& progress, double motion_sign, const VehicleState& s) {
+  const PathSegment& seg = progress.segment();
+  const double travel_sign = sign_of(seg.direction());
+  const double s0 = progress.projection().s_m;
+  // Along the segment in the direction the vehicle moves (that of the
+  // segment except for an instant at a gear change).
+  const double ds = motion_sign * travel_sign * p_.tracking.speed.cruise_mps * p_.step_s();
+  std::vector<nmpc::ReferencePoint>& ref = tr_.references();
+  const double th2 = s.trailer_heading();
+  double previous_heading = 0.0;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    const Projection pr = seg.at(s0 + ds * static_cast<double>(k));
+    nmpc::ReferencePoint& r = ref[k];
+    r.x_m = pr.point.x, r.y_m = pr.point.y;
+    const double travel_heading = travel_sign > 0.0 ? pr.heading_rad : pr.heading_rad + kPi;
+    r.tx = std::cos(travel_heading), r.ty = std::sin(travel_heading);
+    r.heading_rad = k == 0 ? th2 - wrap_angle(th2 - pr.heading_rad)
+                           : ref[k - 1].heading_rad + wrap_angle(pr.heading_rad - previous_heading);
+    previous_heading = pr.heading_rad;
+    r.curvature_per_m = pr.curvature_per_m;
+    r.articulation_rad = steady_state_articulation(geometry(), travel_sign * pr.curvature_per_m);
+  }
+}
+
+void NmpcController::cold_guess() {
+  const int N = tr_.steps();
+  const auto& z0 = tr_.initial_state();
+  std::copy(z0.begin(), z0.end(), guess_w_.begin());
+  const double bound = std::max(*p_.max_articulation_rad, std::abs(z0[3]) + 0.01);
+  for (int k = 0; k < N; ++k) {
+    double* b = &guess_w_[static_cast<std::size_t>(nmpc::kBlock * k)];
+    b[nmpc::kStates] = 0.0;  // hold the steering
+    tr_.propagate(b, 0.0, b + nmpc::kBlock);
+    b[nmpc::kBlock + 3] = clamp_abs(b[nmpc::kBlock + 3], bound);
+  }
+  std::fill(guess_zl_.begin(), guess_zl_.end(), 0.0);
+  std::fill(guess_zu_.begin(), guess_zu_.end(), 0.0);
+  std::fill(guess_lambda_.begin(), guess_lambda_.end(), 0.0);
+}
+
+void NmpcController::shifted_guess(double shift_s) {
+  // The accepted plan read `shift_s` later: node k of the guess is the plan
+  // at time k dt + shift (states interpolated linearly between nodes,
+  // continued past the last node with its last rate); each interval takes
+  // the rate of the plan's interval it starts in. Multipliers likewise.
+  const int N = tr_.steps();
+  const double dt = p_.step_s();
+  constexpr int B = nmpc::kBlock, S = nmpc::kStates;
+  // The plan continued by one interval, so interpolation never runs out.
+  double beyond[S];
+  const double* last = &plan_w_[static_cast<std::size_t>(B * N)];
+  tr_.propagate(last, plan_w_[static_cast<std::size_t>(B * (N - 1) + S)], beyond);
+  auto plan_node = [&](int j) -> const double* {
+    return j <= N ? &plan_w_[static_cast<std::size_t>(B * j)] : beyond;
+  };
+  const double bound = std::max(*p_.max_articulation_rad, std::abs(tr_.initial_state()[3]) + 0.01);
+  const VehicleGeometry& g = geometry();
+  for (int k = 0; k <= N; ++k) {
+    const double tau = k * dt + shift_s;
+    const int j = std::clamp(static_cast<int>(std::floor(tau / dt)), 0, N);
+    const double f = std::clamp(tau / dt - j, 0.0, 1.0);
+    const double* a = plan_node(j);
+    const double* b = plan_node(j + 1);
+    double* out = &guess_w_[static_cast<std::size_t>(B * k)];
+    for (int i = 0; i < S; ++i) out[i] = (1.0 - f) * a[i] + f * b[i];
+    out[3] = clamp_abs(out[3], bound);
+    out[4] = clamp_abs(out[4], g.max_steer_rad);
+    const int ja = std::min(j, N - 1), jb = std::min(j + 1, N - 1);
+    const std::size_t sa = static_cast<std::size_t>(B * ja), sb = static_cast<std::size_t>(B * jb);
+    const std::size_t so = static_cast<std::size_t>(B * k);
+    const int width = k < N ? B : S;
+    for (int i = 0; i < width; ++i) {
+      const auto ii = static_cast<std::size_t>(i);
+      // Node N's states take the multipliers of the plan's last node.
+      const std::size_t ia = (k < N ? sa : static_cast<std::size_t>(B * N)) + ii;
+      const std::size_t ib = (k < N ? sb : static_cast<std::size_t>(B * N)) + ii;
+      guess_zl_[so + ii] = (1.0 - f) * plan_zl_[ia] + f * plan_zl_[ib];
+      guess_zu_[so + ii] = (1.0 - f) * plan_zu_[ia] + f * plan_zu_[ib];
+    }
+    if (k < N) {
+      out[S] = clamp_abs(plan_w_[sa + S], g.max_steer_rate_radps);
+      for (int i = 0; i < S; ++i) {
+        const auto ii = static_cast<std::size_t>(i);
+        guess_lambda_[static_cast<std::size_t>(S * k) + ii] =
+            (1.0 - f) * plan_lambda_[static_cast<std::size_t>(S * ja) + ii] +
+            f * plan_lambda_[static_cast<std::size_t>(S * jb) + ii];
+      }
+    }
+  }
+  const auto& z0 = tr_.initial_state();
+  std::copy(z0.begin(), z0.end(), guess_w_.begin());
+}
+
+double NmpcController::plan_steer_at(double t_s) const {
+  const int N = tr_.steps();
+  const double dt = p_.step_s();
+  constexpr int B = nmpc::kBlock;
+  const int j = std::clamp(static_cast<int>(std::floor(t_s / dt)), 0, N);
+  const double* b = &plan_w_[static_cast<std::size_t>(B * j)];
+  const double delta = j < N ? b[4] + b[5] * std::clamp(t_s - j * dt, 0.0, dt) : b[4];
+  return clamp_abs(delta, geometry().max_steer_rad);
+}
+
+bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double& phi_out) {
+  Ipopt::OptionsList& o = *solver_->app->Options();
+  const bool warm = !cold && p_.solver.warm_start;
+  if (warm) shifted_guess(shift_s);
+  else cold_guess();
+  o.SetStringValue("warm_start_init_point", warm ? "yes" : "no");
+  o.SetNumericValue("mu_init", warm ? p_.solver.warm_start_mu : 0.1);
+
+  NmpcTnlp& nlp = *solver_->nlp;
+  nlp.start_x = guess_w_.data();
+  nlp.start_z_l = guess_zl_.data();
+  nlp.start_z_u = guess_zu_.data();
+  nlp.start_lambda = guess_lambda_.data();
+  ++stats_.solves;
+  if (!warm) ++stats_.cold_starts;
+  const Ipopt::ApplicationReturnStatus st = solver_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&nlp));
+  stats_.last_status = static_cast<int>(st);
+  const Ipopt::SmartPtr<Ipopt::SolveStatistics> ss = solver_->app->Statistics();
+  stats_.last_iterations = Ipopt::IsValid(ss) ? ss->IterationCount() : 0;
+  stats_.iterations += stats_.last_iterations;
+
+  if (!nlp.finalized) return false;
+  for (double v : nlp.x)
+    if (!std::isfinite(v)) return false;
+  const bool converged = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
+  if (!converged) {
+    const bool out_of_budget = st == Ipopt::Maximum_Iterations_Exceeded || st == Ipopt::Maximum_CpuTime_Exceeded;
+    if (!out_of_budget) return false;
+    // Out of iterations or time: the iterate is usable only if it is a
+    // trajectory of the model (interior point: the bounds hold already).
+    tr_.constraints(nlp.x.data(), residual_.data());
+    double violation = 0.0;
+    for (double v : residual_) violation = std::max(violation, std::abs(v));
+    if (!(violation <= 1e-5)) return false;
+    ++stats_.not_converged;
+  }
+  plan_w_.swap(nlp.x);
+  plan_zl_.swap(nlp.z_l);
+  plan_zu_.swap(nlp.z_u);
+  plan_lambda_.swap(nlp.lambda);
+  steer_out = plan_steer_at(period_s_);
+  phi_out = plan_w_[nmpc::kBlock + 3];
+  return true;
+}
+
+TrackingController::SteeringDecision NmpcController::steer(const Measurement& m, const PathProgress& progress,
+                                                           double motion_sign) noexcept {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PathSegment& seg = progress.segment();
+  const double travel_sign = sign_of(seg.direction());
+  SteeringDecision d;
+  d.gear = travel_sign;
+  d.mode = travel_sign > 0.0 ? DrivingMode::kForward : DrivingMode::kBackward;
+
+  // Standing still, the vehicle is about to move in the segment's gear.
+  const bool standing = std::abs(m.speed_mps) < tracking_params().stopped_speed_mps;
+  const double sign = standing ? travel_sign : motion_sign;
+  const double speed = sign * p_.tracking.speed.cruise_mps;
+
+  if (seen_measurement_ && m.time_s > last_time_s_)
+    period_s_ = std::clamp(m.time_s - last_time_s_, 1e-4, p_.step_s());
+  last_time_s_ = m.time_s;
+  seen_measurement_ = true;
+
+  const double shift = m.time_s - plan_time_s_;
+  const bool cold = !have_plan_ || plan_segment_ != progress.segment_index() || plan_speed_ != speed ||
+                    !(shift >= 0.0) || shift >= p_.horizon_steps * p_.step_s();
+
+  const VehicleState& s = m.state;
+  tr_.set_speed(speed);
+  tr_.set_initial_state({s.x_m, s.y_m, s.heading_rad, s.articulation_rad,
+                         clamp_abs(m.steer_rad, geometry().max_steer_rad)});
+  double steer = m.steer_rad, phi = s.articulation_rad;
+  bool ok = false;
+  try {
+    build_references(progress, sign, s);
+    ok = solve(cold, shift, steer, phi);
+  } catch (...) {
+    ok = false;
+  }
+  if (ok) {
+    have_plan_ = true;
+    plan_time_s_ = m.time_s;
+    plan_speed_ = speed;
+    plan_segment_ = progress.segment_index();
+  } else {
+    ++stats_.failures;
+    // Keep driving the previous plan if it is for this segment and gear.
+    if (!cold) steer = plan_steer_at(shift + period_s_), phi = plan_w_[nmpc::kBlock + 3];
+    else steer = m.steer_rad, phi = s.articulation_rad;
+  }
+  d.steer_rad = std::isfinite(steer) ? steer : clamp_abs(m.steer_rad, geometry().max_steer_rad);
+  d.articulation_target_rad = std::isfinite(phi) ? phi : 0.0;
+  const auto t1 = std::chrono::steady_clock::now();
+  if (stats_.solve_time_us.size() < stats_.solve_time_us.capacity())
+    stats_.solve_time_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  else
+    try {
+      stats_.solve_time_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    } catch (...) {
+    }
+  return d;
+}
+
+std::unique_ptr<TrackingController> make_nmpc_controller(const VehicleGeometry& g, const Path& path,
+                                                         const NmpcParams& params) {
+  return std::make_unique<NmpcController>(g, path, params);
+}
+
+}  // namespace hitchpilot
