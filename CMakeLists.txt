@@ -34,6 +34,7 @@ add_library(hitchpilot
 )
 add_library(hitchpilot::hitchpilot ALIAS hitchpilot)
 include(cmake/nmpc.cmake)
+include(cmake/plants.cmake)
 target_include_directories(hitchpilot PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -59,7 +60,7 @@ set_target_properties(hitchpilot_io PROPERTIES EXPORT_NAME io)
 
 # --- the command-line tool
 find_package(CLI11 2.1 REQUIRED)
-add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp apps/cli/cmd_compare.cpp)
+add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp apps/cli/cmd_compare.cpp apps/cli/cmd_params.cpp)
 set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
 target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
 target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)
@@ -102,3 +103,5 @@ endif()
 # --- tools that regenerate the figures in docs/
 add_executable(horizon_sweep tools/horizon_sweep.cpp)
 target_link_libraries(horizon_sweep PRIVATE hitchpilot)
+add_executable(ablation tools/ablation.cpp)
+target_link_libraries(ablation PRIVATE hitchpilot hitchpilot_io)

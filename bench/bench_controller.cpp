@@ -1,9 +1,10 @@
-// One controller call on representative states, and whole scenario runs.
-// Run: scripts/bench.sh (prints the machine it ran on).
+// One controller call on representative states, for every controller, and a
+// whole scenario run. Run: scripts/bench.sh (prints the machine it ran on).
 
 #include <benchmark/benchmark.h>
 
-#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include <string>
+
 #include "hitchpilot/sim/simulation.hpp"
 
 using namespace hitchpilot;
@@ -12,59 +13,80 @@ namespace {
 
 constexpr double kHalfPi = 0.5 * kPi;
 
-// Forward out, a cusp at (20, 0), then backward into a turn.
-Path cusp_path() {
-  return Path({{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}},
-               {Direction::kBackward, {{20, 0, 0, 0}, {8, 0, 0, 0}, {1, -7, kHalfPi, 0}, {1, -20, kHalfPi, 0}}}});
+// Forward to a cusp at (20, 0), then reversing into a 90 deg turn: the paper's
+// geometry, 1 m/s, every controller with its defaults.
+Scenario cusp_scenario() {
+  Scenario sc;
+  sc.name = "bench";
+  sc.path = {{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}},
+             {Direction::kBackward, {{20, 0, 0, 0}, {8, 0, 0, 0}, {1, -7, kHalfPi, 0}, {1, -20, kHalfPi, 0}}}};
+  sc.duration_s = 100.0;
+  return sc;
 }
 
-// state: tractor pose from a trailer pose a little off the path.
-void controller_call(benchmark::State& st, const char* minimiser, Measurement m, bool advance_to_reverse) {
-  const VehicleGeometry g;
-  const Path path = cusp_path();
-  PredictiveParams p;
-  p.minimiser = minimiser;
-  PredictiveTrailerController c(g, path, p);
-  c.reset(m);
-  if (advance_to_reverse) {
-    // Stand at the cusp so the next call moves on to the backward segment.
-    (void)c.step(m);
-  }
-  for (auto _ : st) {
-    Command cmd = c.step(m);
-    benchmark::DoNotOptimize(cmd);
-  }
-}
-
-Measurement at_trailer(double x, double y, double heading, double phi, double speed) {
-  const VehicleGeometry g;
+Measurement at_trailer(const VehicleGeometry& g, double x, double y, double heading, double phi, double speed) {
   return {0.0, state_from_trailer(g, {x, y, heading}, phi), speed, 0.05};
 }
 
-void BM_Call_Forward(benchmark::State& st) { controller_call(st, "closed-form", at_trailer(5, 0.3, 0.05, 0.02, 1.0), false); }
-void BM_Call_NearCusp(benchmark::State& st) { controller_call(st, "closed-form", at_trailer(19.5, 0.1, 0.0, 0.01, 0.2), false); }
-void BM_Call_Reverse(benchmark::State& st) { controller_call(st, "closed-form", at_trailer(20.0, 0.0, 0.0, 0.0, 0.0), true); }
-void BM_Call_Reverse_CandidateSearch(benchmark::State& st) {
-  controller_call(st, "candidate-search", at_trailer(20.0, 0.0, 0.0, 0.0, 0.0), true);
+enum class Where { kForward, kNearCusp, kReverse };
+
+// Times controller.step() on one state. The controller is advanced to the
+// wanted segment first; every iteration then sees the same measurement, so a
+// warm-started solver (nmpc) is timed at its steady re-solve cost.
+void BM_Call(benchmark::State& st, const std::string& controller, Where where) {
+  const Scenario sc = cusp_scenario();
+  const Path path(sc.path);
+  auto c = make_controller(sc, path, controller);
+  const VehicleGeometry& g = sc.vehicle;
+  Measurement m;
+  switch (where) {
+    case Where::kForward: m = at_trailer(g, 5.0, 0.3, 0.05, 0.02, 1.0); break;
+    case Where::kNearCusp: m = at_trailer(g, 19.5, 0.1, 0.0, 0.01, 0.2); break;
+    case Where::kReverse: m = at_trailer(g, 20.0, 0.0, 0.0, 0.0, 0.0); break;
+  }
+  c->reset(m);
+  if (where == Where::kReverse) {
+    (void)c->step(m);  // standing at the cusp: moves on to the backward segment
+    m = at_trailer(g, 14.0, 0.2, 0.02, 0.05, -1.0);
+    m.time_s = 0.02;
+  }
+  for (auto _ : st) {
+    Command cmd = c->step(m);
+    benchmark::DoNotOptimize(cmd);
+    m.time_s += 0.02;
+  }
 }
 
-void BM_Run_Docking(benchmark::State& st) {
+// A docking run of about 300 s simulated: the docking path at 0.16 m/s.
+void BM_Run_Docking300s(benchmark::State& st) {
   Scenario sc;
-  sc.name = "docking";
+  sc.name = "docking-slow";
   sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, kHalfPi, 0}, {-19, -25, kHalfPi, 0}}}};
-  sc.duration_s = 300.0;
+  sc.speed_mps = 0.16;
+  sc.duration_s = 400.0;
   for (auto _ : st) {
     RunResult r = run_scenario(sc);
     benchmark::DoNotOptimize(r);
     st.counters["sim_time_s"] = r.summary.sim_time_s;
+    st.counters["reached_end"] = r.summary.reached_end ? 1 : 0;
   }
+}
+
+void register_all() {
+  for (const std::string& c : controller_names()) {
+    benchmark::RegisterBenchmark(("Call/" + c + "/forward").c_str(), BM_Call, c, Where::kForward);
+    benchmark::RegisterBenchmark(("Call/" + c + "/near_cusp").c_str(), BM_Call, c, Where::kNearCusp);
+    benchmark::RegisterBenchmark(("Call/" + c + "/reverse").c_str(), BM_Call, c, Where::kReverse);
+  }
+  benchmark::RegisterBenchmark("Run/docking_300s", BM_Run_Docking300s)->Unit(benchmark::kMillisecond);
 }
 
 }  // namespace
 
-BENCHMARK(BM_Call_Forward);
-BENCHMARK(BM_Call_NearCusp);
-BENCHMARK(BM_Call_Reverse);
-BENCHMARK(BM_Call_Reverse_CandidateSearch);
-BENCHMARK(BM_Run_Docking)->Unit(benchmark::kMillisecond);
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

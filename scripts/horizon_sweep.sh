@@ -4,13 +4,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh --target horizon_sweep >/dev/null
 {
-  echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%Y-%m-%d)"
+  echo "Machine: $(nproc) cores, $(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed "s/^ *//"), $(date -u +%Y-%m-%d)"
   echo
   echo "### Paper's averaging (mean of the horizon's steering), the default"
   echo
   build/horizon_sweep mean
   echo
-  echo "### Terminal-articulation averaging (option \`averaging: terminal\`)"
+  echo '### Terminal-articulation averaging (scenario option `"controller": {"averaging": "terminal-articulation"}`)'
   echo
   build/horizon_sweep terminal
 }

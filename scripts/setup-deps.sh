@@ -7,7 +7,7 @@ packages=(cmake g++ make nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-d
 # the NMPC baseline
 packages+=(coinor-libipopt-dev pkg-config)
 # reports and figures (added by the report work)
-packages+=()
+packages+=(chromium gnuplot-nox fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -15,8 +15,36 @@ hitchpilot_test(test_vehicle test_vehicle.cpp)
 hitchpilot_test(test_path test_path.cpp)
 hitchpilot_test(test_controller test_controller.cpp)
 hitchpilot_test(test_scenarios test_scenarios.cpp)
+hitchpilot_test(test_baselines test_baselines.cpp)
 
 # I/O and CLI (maintained with src/io and apps/cli)
 hitchpilot_test(test_scenario_io test_scenario_io.cpp)
 hitchpilot_test(test_cli test_cli.cpp)
 add_dependencies(test_cli hitchpilot_cli)
+
+# NMPC (maintained with the NMPC work)
+hitchpilot_test(test_nmpc test_nmpc.cpp)
+
+# Packaging: install, then find_package(hitchpilot) from a separate project
+add_test(NAME Install.FindPackageConsumerBuildsAndRuns
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Install.FindPackageConsumerBuildsAndRuns PROPERTIES TIMEOUT 300)
+
+# Reports (maintained with the report work)
+hitchpilot_test(test_report test_report.cpp)
+add_dependencies(test_report hitchpilot_cli)
+# progress.hpp is the CLI's, header-only.
+target_include_directories(test_report PRIVATE ${PROJECT_SOURCE_DIR}/apps/cli)
+# The report in headless Chromium (Debian's, through playwright-core from
+# web/node_modules): it plays the replay, checks the plots against the run's
+# files and saves build/artifacts/report.png. Without Chromium it fails.
+find_program(HITCHPILOT_NODE node)
+add_test(NAME BrowserReport
+  COMMAND ${HITCHPILOT_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/report_browser.mjs
+          --cli $<TARGET_FILE:hitchpilot_cli>
+          --scenario ${PROJECT_SOURCE_DIR}/scenarios/docking.json
+          --screenshot ${CMAKE_BINARY_DIR}/artifacts/report.png)
+set_tests_properties(BrowserReport PROPERTIES TIMEOUT 120 LABELS browser)
+
+# Plants (maintained with the plants work)
+hitchpilot_test(test_plants test_plants.cpp)

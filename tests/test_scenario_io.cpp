@@ -16,6 +16,8 @@
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 
+#include "test_util.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 using hitchpilot::io::ScenarioError;
@@ -46,29 +48,8 @@ std::string refused_field(const std::string& text) {
   return "<accepted>";
 }
 
-class TempDir {
- public:
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "hitchpilot-io-XXXXXX").string();
-    if (!::mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using hitchpilot::test::read_text;
+using hitchpilot::test::TempDir;
 
 }  // namespace
 

@@ -51,6 +51,8 @@ inline void print_error(const std::string& message) { std::cerr << "error: " << 
 using Action = std::function<int()>;
 
 void add_run_commands(CLI::App& app, Action& action);  // run, validate, list
+void add_report_commands(CLI::App& app, Action& action);  // report, plot
 void add_compare_command(CLI::App& app, Action& action);
+void add_params_command(CLI::App& app, Action& action);
 
 }  // namespace hitchpilot::cli

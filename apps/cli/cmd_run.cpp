@@ -2,11 +2,16 @@
 
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "cli_common.hpp"
+#include "hitchpilot/io/report_html.hpp"
 #include "hitchpilot/io/run_output.hpp"
+#include "hitchpilot/io/run_reader.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
+#include "progress.hpp"
 
 namespace hitchpilot::cli {
 
@@ -16,8 +21,19 @@ struct RunOptions {
   std::string out_dir;
   std::string controller;
   std::string plant;
+  std::string report_file;  // empty: no report
   bool quiet = false;
 };
+
+// The scenario file's text, for the copy in the run folder; the file was
+// just read and validated, so a failure here is an I/O problem.
+std::string read_scenario_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in || in.bad()) throw std::runtime_error("cannot read " + path + " again for its copy in the run folder");
+  return text.str();
+}
 
 int run_command(const RunOptions& o) {
   hitchpilot::Scenario sc;
@@ -65,19 +81,40 @@ int run_command(const RunOptions& o) {
     print_error("--out " + o.out_dir + ": exists and is not a folder");
     return kExitFailure;
   }
+  if (!o.report_file.empty() && std::filesystem::is_directory(o.report_file, ec)) {
+    print_error("--report " + o.report_file + ": is a folder; give the HTML file to write");
+    return kExitFailure;
+  }
 
   hitchpilot::RunResult result;
   try {
-    result = hitchpilot::run_scenario(sc);
+    Progress progress(sc.name, "s simulated", !o.quiet && stderr_is_interactive());
+    result = hitchpilot::run_scenario(sc, "", "", [&progress](double sim_time_s, double duration_s) {
+      progress.update(sim_time_s, duration_s);
+    });
   } catch (const std::exception& e) {
     print_error(o.scenario_path + ": simulation failed: " + e.what());
     return kExitFailure;
   }
   try {
     hitchpilot::io::write_run_output(result, o.out_dir);
+    // The report and the figures draw the path and the vehicle from this copy.
+    hitchpilot::io::write_run_scenario(read_scenario_text(o.scenario_path), o.out_dir);
   } catch (const std::exception& e) {
     print_error(std::string("cannot write the output: ") + e.what());
     return kExitFailure;
+  }
+  if (!o.report_file.empty()) {
+    try {
+      // Read back from the folder, so the report shows exactly what was written.
+      const std::vector<hitchpilot::io::RunData> runs = {hitchpilot::io::read_run_dir(o.out_dir)};
+      hitchpilot::io::ReportOptions options;
+      options.generator = "hitchpilot " HITCHPILOT_VERSION;
+      hitchpilot::io::write_file_atomically(o.report_file, hitchpilot::io::report_html(runs, options));
+    } catch (const std::exception& e) {
+      print_error("--report " + o.report_file + ": " + e.what());
+      return kExitFailure;
+    }
   }
 
   if (!o.quiet) {
@@ -85,6 +122,7 @@ int run_command(const RunOptions& o) {
     std::cout << hitchpilot::io::human_summary(result.summary) << "wrote " << (dir / "trace.csv").string()
               << " (" << result.trace.size() << " rows)\n"
               << "wrote " << (dir / "summary.json").string() << "\n";
+    if (!o.report_file.empty()) std::cout << "wrote " << o.report_file << "\n";
   }
   return kExitOk;
 }
@@ -121,7 +159,7 @@ int list_command() {
 void add_run_commands(CLI::App& app, Action& action) {
   auto run_opts = std::make_shared<RunOptions>();
   CLI::App* run = app.add_subcommand(
-      "run", "Simulate a scenario; write DIR/trace.csv and DIR/summary.json");
+      "run", "Simulate a scenario; write DIR/trace.csv, DIR/summary.json and DIR/scenario.json");
   run->add_option("scenario", run_opts->scenario_path, "Scenario file (JSON)")
       ->required()
       ->type_name("SCENARIO.json");
@@ -134,7 +172,12 @@ void add_run_commands(CLI::App& app, Action& action) {
       ->type_name("NAME");
   run->add_option("--plant", run_opts->plant, "Use this plant instead of the scenario's (names: `hitchpilot list`)")
       ->type_name("NAME");
-  run->add_flag("--quiet,-q", run_opts->quiet, "Print nothing on success (errors still go to stderr)");
+  run->add_option("--report", run_opts->report_file,
+                  "Also write the run's HTML report (replay and plots, one self-contained file; see "
+                  "`hitchpilot report --help`)")
+      ->type_name("FILE.html");
+  run->add_flag("--quiet,-q", run_opts->quiet,
+                "Print nothing on success, not even progress (errors still go to stderr)");
   run->footer(std::string(
                   "Writes, only when the scenario is valid and the run completes:\n"
                   "  DIR/trace.csv     one row per control step (scenario `control_period`, default 0.02 s):\n"
@@ -148,10 +191,14 @@ void add_run_commands(CLI::App& app, Action& action) {
                   "  DIR/summary.json  reached_end, jackknifed, sim_time, corrections, lateral_error and\n"
                   "                    heading_error {rms, max_abs, final, steady_state (last 20 s)},\n"
                   "                    step_time_us {median, p99}, end_reason\n"
-                  "Both files appear together or not at all. A summary is printed to stdout\n"
-                  "(errors in mm and mrad) followed by the paths written.\n") +
+                  "  DIR/scenario.json the scenario file as given (for `hitchpilot report` and `plot`;\n"
+                  "                    --controller/--plant overrides are in summary.json, not here)\n"
+                  "trace.csv and summary.json appear together or not at all. A summary is printed\n"
+                  "to stdout (errors in mm and mrad) followed by the paths written. A run that lasts\n"
+                  "more than a second shows its progress on stderr when that is a terminal.\n") +
               kUnitsText + kExitCodesText +
-              "\nExample:\n  hitchpilot run scenarios/docking.json --out out/docking\n");
+              "\nExamples:\n  hitchpilot run scenarios/docking.json --out out/docking\n"
+              "  hitchpilot run scenarios/docking.json --out out/docking --report out/docking/report.html\n");
 
   auto validate_files = std::make_shared<std::vector<std::string>>();
   CLI::App* validate = app.add_subcommand(

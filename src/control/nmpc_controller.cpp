@@ -189,6 +189,7 @@ class NmpcTnlp final : public Ipopt::TNLP {
 struct NmpcController::Solver {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<NmpcTnlp> nlp;
+  bool optimized = false;  ///< OptimizeTNLP has run once: later solves may reuse its structures
 };
 
 // ---- the controller ---------------------------------------------------------
@@ -210,6 +211,10 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   Ipopt::SmartPtr<Ipopt::OptionsList> o = solver_->app->Options();
   o->SetIntegerValue("print_level", s.print_level);
   o->SetStringValue("sb", "yes");
+  // The KKT systems are small and well scaled: MUMPS's scaling passes cost
+  // a quarter of the solve time and change nothing measurable (docs/nmpc.md).
+  o->SetIntegerValue("mumps_permuting_scaling", 0);
+  o->SetIntegerValue("mumps_scaling", 0);
   o->SetIntegerValue("max_iter", s.max_iter);
   o->SetNumericValue("tol", s.tolerance);
   o->SetNumericValue("acceptable_tol", s.acceptable_tolerance);
@@ -236,27 +241,69 @@ void NmpcController::on_reset() {
   period_s_ = p_.control_period_s;
 }
 
-void NmpcController::build_references(const PathProgress& progress, double motion_sign, const VehicleState& s) {
+void NmpcController::build_references(const PathProgress& progress, double motion_sign, const Measurement& m) {
   const PathSegment& seg = progress.segment();
+  const VehicleGeometry& g = geometry();
   const double travel_sign = sign_of(seg.direction());
-  const double s0 = progress.projection().s_m;
-  // Along the segment in the direction the vehicle moves (that of the
-  // segment except for an instant at a gear change).
-  const double ds = motion_sign * travel_sign * p_.tracking.speed.cruise_mps * p_.step_s();
+  // +1 when the vehicle moves along the segment (always, except for an
+  // instant at a gear change).
+  const double along = motion_sign * travel_sign;
+  const SpeedLimits& lim = p_.tracking.speed;
+  const double d = p_.tracking.control_offset_m;
+  const int N = tr_.steps();
+  const double dt = p_.step_s();
+  const int sub = std::max(1, static_cast<int>(std::ceil(dt / period_s_ - 1e-9)));
+  const double h = dt / sub;
+  // The speed profile of TrackingController::step, replayed: from the
+  // measured speed toward the cruise or the braking curve to the segment's end.
+  const bool standing = std::abs(m.speed_mps) < tracking_params().stopped_speed_mps;
+  double v = standing || m.speed_mps * motion_sign <= 0.0 ? 0.0 : std::abs(m.speed_mps);
+  double remaining = along > 0.0 ? progress.remaining_m() : 1e9;
+
   std::vector<nmpc::ReferencePoint>& ref = tr_.references();
-  const double th2 = s.trailer_heading();
-  double previous_heading = 0.0;
-  for (std::size_t k = 0; k < ref.size(); ++k) {
-    const Projection pr = seg.at(s0 + ds * static_cast<double>(k));
-    nmpc::ReferencePoint& r = ref[k];
+  std::vector<double>& speeds = tr_.speeds();
+  const double th2 = m.state.trailer_heading();
+  double s = progress.projection().s_m;
+  double path_heading = 0.0, previous = 0.0;  // unwrapped, and the last wrapped value
+  for (int k = 0; k <= N; ++k) {
+    const Projection pr = seg.at(s);
+    path_heading = k == 0 ? th2 - wrap_angle(th2 - pr.heading_rad) : path_heading + wrap_angle(pr.heading_rad - previous);
+    previous = pr.heading_rad;
+    // Steady state on this curvature: the trailer axle's forward curvature
+    // k2 that puts the control point on a circle of curvature c, the
+    // articulation that holds it, the control point's speed per tractor
+    // speed, and the point's side-slip angle relative to the trailer body.
+    const double c = pr.curvature_per_m;
+    const double k2 = travel_sign * c / std::sqrt(std::max(1e-6, 1.0 - c * c * d * d));
+    const double phi_ss = steady_state_articulation(g, k2);
+    const double kappa_ss = equilibrium_tractor_curvature(g, phi_ss);
+    const double ratio = std::abs(std::cos(phi_ss) + g.hitch_offset_m * kappa_ss * std::sin(phi_ss)) *
+                         std::sqrt(1.0 + k2 * d * k2 * d);
+    const double slip = std::atan(k2 * d);
+
+    nmpc::ReferencePoint& r = ref[static_cast<std::size_t>(k)];
     r.x_m = pr.point.x, r.y_m = pr.point.y;
     const double travel_heading = travel_sign > 0.0 ? pr.heading_rad : pr.heading_rad + kPi;
     r.tx = std::cos(travel_heading), r.ty = std::sin(travel_heading);
-    r.heading_rad = k == 0 ? th2 - wrap_angle(th2 - pr.heading_rad)
-                           : ref[k - 1].heading_rad + wrap_angle(pr.heading_rad - previous_heading);
-    previous_heading = pr.heading_rad;
-    r.curvature_per_m = pr.curvature_per_m;
-    r.articulation_rad = steady_state_articulation(geometry(), travel_sign * pr.curvature_per_m);
+    r.heading_rad = path_heading - (p_.steady_state_references ? slip : 0.0);
+    r.curvature_per_m = c;
+    r.articulation_rad = phi_ss;
+    if (k == N) break;
+
+    const double point_per_tractor = p_.steady_state_references ? ratio : 1.0;
+    double dist = 0.0;
+    if (p_.predict_speed_profile) {
+      for (int i = 0; i < sub; ++i) {
+        const double target = speed_to_stop(lim, remaining);
+        v = target == 0.0 && v <= lim.creep_mps ? 0.0 : ramp_speed(lim, v, target, h);
+        dist += v * h;
+        remaining -= v * h * point_per_tractor;
+      }
+    } else {
+      dist = lim.cruise_mps * dt;
+    }
+    speeds[static_cast<std::size_t>(k)] = motion_sign * dist / dt;
+    s += along * dist * point_per_tractor;
   }
 }
 
@@ -268,7 +315,7 @@ void NmpcController::cold_guess() {
   for (int k = 0; k < N; ++k) {
     double* b = &guess_w_[static_cast<std::size_t>(nmpc::kBlock * k)];
     b[nmpc::kStates] = 0.0;  // hold the steering
-    tr_.propagate(b, 0.0, b + nmpc::kBlock);
+    tr_.propagate(k, b, 0.0, b + nmpc::kBlock);
     b[nmpc::kBlock + 3] = clamp_abs(b[nmpc::kBlock + 3], bound);
   }
   std::fill(guess_zl_.begin(), guess_zl_.end(), 0.0);
@@ -287,7 +334,7 @@ void NmpcController::shifted_guess(double shift_s) {
   // The plan continued by one interval, so interpolation never runs out.
   double beyond[S];
   const double* last = &plan_w_[static_cast<std::size_t>(B * N)];
-  tr_.propagate(last, plan_w_[static_cast<std::size_t>(B * (N - 1) + S)], beyond);
+  tr_.propagate(N - 1, last, plan_w_[static_cast<std::size_t>(B * (N - 1) + S)], beyond);
   auto plan_node = [&](int j) -> const double* {
     return j <= N ? &plan_w_[static_cast<std::size_t>(B * j)] : beyond;
   };
@@ -354,7 +401,12 @@ bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double&
   nlp.start_lambda = guess_lambda_.data();
   ++stats_.solves;
   if (!warm) ++stats_.cold_starts;
-  const Ipopt::ApplicationReturnStatus st = solver_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&nlp));
+  const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(&nlp);
+  // Same structure every time: after the first solve IPOPT reuses its
+  // algorithm objects (bit-identical results, a few percent faster).
+  const Ipopt::ApplicationReturnStatus st =
+      solver_->optimized ? solver_->app->ReOptimizeTNLP(tnlp) : solver_->app->OptimizeTNLP(tnlp);
+  solver_->optimized = true;
   stats_.last_status = static_cast<int>(st);
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> ss = solver_->app->Statistics();
   stats_.last_iterations = Ipopt::IsValid(ss) ? ss->IterationCount() : 0;
@@ -396,7 +448,6 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
   // Standing still, the vehicle is about to move in the segment's gear.
   const bool standing = std::abs(m.speed_mps) < tracking_params().stopped_speed_mps;
   const double sign = standing ? travel_sign : motion_sign;
-  const double speed = sign * p_.tracking.speed.cruise_mps;
 
   if (seen_measurement_ && m.time_s > last_time_s_)
     period_s_ = std::clamp(m.time_s - last_time_s_, 1e-4, p_.step_s());
@@ -404,17 +455,16 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
   seen_measurement_ = true;
 
   const double shift = m.time_s - plan_time_s_;
-  const bool cold = !have_plan_ || plan_segment_ != progress.segment_index() || plan_speed_ != speed ||
+  const bool cold = !have_plan_ || plan_segment_ != progress.segment_index() || plan_sign_ != sign ||
                     !(shift >= 0.0) || shift >= p_.horizon_steps * p_.step_s();
 
   const VehicleState& s = m.state;
-  tr_.set_speed(speed);
   tr_.set_initial_state({s.x_m, s.y_m, s.heading_rad, s.articulation_rad,
                          clamp_abs(m.steer_rad, geometry().max_steer_rad)});
   double steer = m.steer_rad, phi = s.articulation_rad;
   bool ok = false;
   try {
-    build_references(progress, sign, s);
+    build_references(progress, sign, m);
     ok = solve(cold, shift, steer, phi);
   } catch (...) {
     ok = false;
@@ -422,7 +472,7 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
   if (ok) {
     have_plan_ = true;
     plan_time_s_ = m.time_s;
-    plan_speed_ = speed;
+    plan_sign_ = sign;
     plan_segment_ = progress.segment_index();
   } else {
     ++stats_.failures;

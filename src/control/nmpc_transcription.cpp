@@ -192,6 +192,7 @@ Transcription::Transcription(const Config& c) : c_(c) {
   c_.substeps = std::max(1, c_.substeps);
   const auto N = static_cast<std::size_t>(c_.steps);
   ref_.resize(N + 1);
+  speeds_.assign(N, 1.0);
   dyn_grad_.assign(N * kStates * kBlock, 0.0);
   dyn_hess_.assign(N * kStates * kHess, 0.0);
   cost_grad_.assign((N + 1) * kBlock, 0.0);
@@ -232,13 +233,13 @@ void Transcription::constraints(const double* w, double* gv) const {
   for (int k = 0; k < c_.steps; ++k) {
     const double* b = w + kBlock * k;
     double next[kStates];
-    shoot<double>(c_, speed_, b, b[kStates], next);
+    shoot<double>(c_, speeds_[static_cast<std::size_t>(k)], b, b[kStates], next);
     for (int i = 0; i < kStates; ++i) gv[kStates * k + i] = next[i] - w[kBlock * (k + 1) + i];
   }
 }
 
-void Transcription::propagate(const double* z, double u, double* z_next) const {
-  shoot<double>(c_, speed_, z, u, z_next);
+void Transcription::propagate(int k, const double* z, double u, double* z_next) const {
+  shoot<double>(c_, speeds_[static_cast<std::size_t>(std::clamp(k, 0, c_.steps - 1))], z, u, z_next);
 }
 
 std::array<double, 2> Transcription::errors(const double* z, int k) const {
@@ -279,7 +280,7 @@ void Transcription::differentiate(const double* w) {
     std::copy(cost.h.begin(), cost.h.end(), cost_hess_.begin() + static_cast<long>(kk * kHess));
     if (!interval) continue;
     Ad next[kStates];
-    shoot<Ad>(c_, speed_, z, u, next);
+    shoot<Ad>(c_, speeds_[kk], z, u, next);
     for (int i = 0; i < kStates; ++i) {
       const auto row = kk * kStates + static_cast<std::size_t>(i);
       std::copy(next[i].g.begin(), next[i].g.end(), dyn_grad_.begin() + static_cast<long>(row * kBlock));

@@ -233,7 +233,7 @@ class ScenarioParser {
     if (!doc.is_object()) fail("json", "a scenario must be a JSON object, got " + describe(doc));
     const ObjectReader top(doc, "", source_,
                            {"name", "description", "vehicle", "path", "start", "speed", "duration",
-                            "controller", "control_point", "control_period", "plant"});
+                            "controller", "control_point", "control_period", "plant", "measurement"});
     Scenario sc;
 
     // Required fields, in the order the spec lists them.
@@ -277,6 +277,7 @@ class ScenarioParser {
       sc.predictive.tracking.control_offset_m = number(*cp, "control_point");
 
     if (const json* p = top.optional("plant")) plant(*p, sc);
+    if (const json* m = top.optional("measurement")) measurement(*m, sc);
 
     check_buildable(sc);
     return sc;
@@ -426,7 +427,8 @@ class ScenarioParser {
                           "horizon_steps", "horizon", "law_distance", "approach_angle",
                           "max_desired_articulation", "correction_enter", "correction_exit",
                           "correction_trigger", "max_accel", "max_decel", "creep_speed", "stop_tolerance",
-                          "correction_speed_fraction"});
+                          "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
+                          "hitch_gain", "max_reference_articulation"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
 
     PredictiveParams& p = sc.predictive;
@@ -478,6 +480,17 @@ class ScenarioParser {
         fail("controller.correction_speed_fraction", "must be in (0, 1], got " + fmt(f));
       p.tracking.correction_speed_fraction = f;
     }
+
+    // The peers' parameters (docs/scenario-format-extensions.md); their
+    // ranges are checked by make_baseline_controller() in check_buildable().
+    BaselineParams& b = sc.baseline;
+    if (const json* v = r.optional("lookahead")) b.lookahead_m = number(*v, "controller.lookahead");
+    if (const json* v = r.optional("stanley_gain")) b.stanley_gain_per_s = number(*v, "controller.stanley_gain");
+    if (const json* v = r.optional("stanley_trailer_gain"))
+      b.stanley_trailer_gain_per_s = number(*v, "controller.stanley_trailer_gain");
+    if (const json* v = r.optional("hitch_gain")) b.hitch_gain_per_m = number(*v, "controller.hitch_gain");
+    if (const json* v = r.optional("max_reference_articulation"))
+      b.max_reference_articulation_rad = number(*v, "controller.max_reference_articulation");
   }
 
   void plant(const json& j, Scenario& sc) const {
@@ -492,17 +505,98 @@ class ScenarioParser {
       return;
     }
     if (!j.is_object()) fail("plant", "must be a plant name or an object, got " + describe(j));
-    const ObjectReader r(j, "plant", source_, {"name", "step", "max_accel"});
+    const ObjectReader r(j, "plant", source_,
+                         {"name", "step", "max_accel", "preset", "trailer_axles", "axle_spread", "tractor_mass",
+                          "tractor_inertia", "tractor_cg", "trailer_mass", "trailer_inertia", "trailer_cg",
+                          "payload_mass", "payload_cg", "friction", "cornering_coefficient", "steer_lag",
+                          "pedal_limit", "rolling_resistance"});
     if (const json* n = r.optional("name")) set_name(string(*n, "plant.name"), "plant.name");
+    // step and max_accel serve whichever plant runs.
     if (const json* v = r.optional("step")) {
       const double step = number(*v, "plant.step");
       if (!(step >= kMinPlantStepS && step <= sc.control_period_s))
         fail("plant.step", "must be in [" + fmt(kMinPlantStepS) + " s, control_period = " +
                                fmt(sc.control_period_s) + " s], got " + fmt(step));
       sc.kinematic.step_s = step;
+      sc.dynamic.step_s = step;
     }
-    if (const json* v = r.optional("max_accel"))
+    if (const json* v = r.optional("max_accel")) {
       sc.kinematic.max_accel_mps2 = positive(*v, "plant.max_accel", "m/s^2");
+      sc.dynamic.max_accel_mps2 = sc.kinematic.max_accel_mps2;
+    }
+    // The dynamic plant's parameters (docs/plants.md); ranges that depend on
+    // the geometry or on each other are checked by resolve_dynamic_params().
+    DynamicPlantSettings& d = sc.dynamic;
+    if (const json* v = r.optional("preset")) {
+      const std::string name = string(*v, "plant.preset");
+      if (name != "pickup" && name != "semi-trailer" && name != "farm-trailer")
+        fail("plant.preset", "must be \"pickup\", \"semi-trailer\" or \"farm-trailer\", got " + in_quotes(name));
+      d.preset = name;
+    }
+    if (const json* v = r.optional("trailer_axles")) {
+      const int n = integer(*v, "plant.trailer_axles");
+      if (n < 1 || n > 3) fail("plant.trailer_axles", "must be 1, 2 or 3, got " + std::to_string(n));
+      d.trailer_axles = n;
+    }
+    auto nonneg = [&](const char* key, const char* unit, std::optional<double>& out) {
+      if (const json* v = r.optional(key)) {
+        const std::string field = std::string("plant.") + key;
+        const double x = number(*v, field);
+        if (!(x >= 0.0)) fail(field, std::string("must be a number >= 0 (") + unit + "), got " + fmt(x));
+        out = x;
+      }
+    };
+    auto pos = [&](const char* key, const char* unit, std::optional<double>& out) {
+      if (const json* v = r.optional(key)) out = positive(*v, std::string("plant.") + key, unit);
+    };
+    nonneg("axle_spread", "m", d.axle_spread_m);
+    pos("tractor_mass", "kg", d.tractor_mass_kg);
+    pos("tractor_inertia", "kg m^2", d.tractor_inertia_kgm2);
+    nonneg("tractor_cg", "m", d.tractor_cg_m);
+    pos("trailer_mass", "kg", d.trailer_mass_kg);
+    pos("trailer_inertia", "kg m^2", d.trailer_inertia_kgm2);
+    nonneg("trailer_cg", "m", d.trailer_cg_m);
+    nonneg("payload_mass", "kg", d.payload_mass_kg);
+    nonneg("payload_cg", "m", d.payload_cg_m);
+    pos("friction", "1", d.friction);
+    pos("cornering_coefficient", "1/rad", d.cornering_coefficient);
+    nonneg("steer_lag", "s", d.steer_lag_s);
+    pos("pedal_limit", "g", d.pedal_limit_g);
+    nonneg("rolling_resistance", "1", d.rolling_resistance);
+    try {
+      (void)resolve_dynamic_params(sc.vehicle, d);
+    } catch (const std::invalid_argument& e) {
+      const auto [member, reason] = split_reason(e.what());
+      fail(member.empty() ? std::string("plant") : "plant." + member, reason);
+    }
+  }
+
+  // Optional measurement imperfections (docs/plants.md): noise and delays.
+  void measurement(const json& j, Scenario& sc) const {
+    const ObjectReader r(j, "measurement", source_,
+                         {"position_noise", "heading_noise", "articulation_noise", "delay", "actuation_delay",
+                          "seed"});
+    MeasurementSettings& m = sc.measurement;
+    auto nonneg = [&](const char* key, const char* unit, double max, double& out) {
+      if (const json* v = r.optional(key)) {
+        const std::string field = std::string("measurement.") + key;
+        const double x = number(*v, field);
+        if (!(x >= 0.0 && x <= max))
+          fail(field, "must be in [0, " + fmt(max) + "] " + unit + ", got " + fmt(x));
+        out = x;
+      }
+    };
+    nonneg("position_noise", "m", 10.0, m.position_noise_m);
+    nonneg("heading_noise", "rad", 1.0, m.heading_noise_rad);
+    nonneg("articulation_noise", "rad", 1.0, m.articulation_noise_rad);
+    nonneg("delay", "s", 10.0, m.delay_s);
+    nonneg("actuation_delay", "s", 10.0, m.actuation_delay_s);
+    if (const json* v = r.optional("seed")) {
+      const double x = number(*v, "measurement.seed");
+      if (!(x >= 0.0 && x == std::floor(x) && x <= 9007199254740992.0))
+        fail("measurement.seed", "must be an integer in [0, 2^53], got " + fmt(x));
+      m.seed = static_cast<std::uint64_t>(x);
+    }
   }
 
   // The scenario's name for a PredictiveParams member that resolved() reports.

@@ -5,15 +5,18 @@
 #include <stdexcept>
 
 #include "hitchpilot/control/baselines.hpp"
+#include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/path/path_progress.hpp"
+#include "hitchpilot/plant/dynamic_plant.hpp"
+#include "hitchpilot/sim/measurement.hpp"
 
 namespace hitchpilot {
 
 std::vector<std::string> controller_names() {
-  return {"lombard2026", "pure-pursuit", "stanley", "pure-pursuit-trailer", "stanley-trailer"};
+  return {"lombard2026", "pure-pursuit", "stanley", "pure-pursuit-trailer", "stanley-trailer", "nmpc"};
 }
-std::vector<std::string> plant_names() { return {"kinematic"}; }
+std::vector<std::string> plant_names() { return {"kinematic", "dynamic"}; }
 
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path, const std::string& name) {
   const std::string n = name.empty() ? sc.controller : name;
@@ -26,12 +29,18 @@ std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path
   b.tracking = sc.predictive.tracking;
   b.tracking.speed.cruise_mps = sc.speed_mps;
   if (auto c = make_baseline_controller(n, sc.vehicle, path, b)) return c;
+  if (n == "nmpc") {
+    NmpcParams p = sc.nmpc;
+    p.tracking = b.tracking;
+    return make_nmpc_controller(sc.vehicle, path, p);
+  }
   throw std::invalid_argument("controller: unknown controller \"" + n + "\"");
 }
 
 std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& name) {
   const std::string n = name.empty() ? sc.plant : name;
   if (n == "kinematic") return std::make_unique<KinematicPlant>(sc.vehicle, sc.kinematic);
+  if (n == "dynamic") return std::make_unique<DynamicPlant>(sc.vehicle, sc.dynamic);
   throw std::invalid_argument("plant: unknown plant \"" + n + "\"");
 }
 
@@ -47,9 +56,15 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   const double period = sc.control_period_s;
   plant.reset(initial_state(sc), sc.start.steer_rad, 0.0);
 
-  auto measure = [&](double t) {
+  auto truth = [&](double t) {
     return Measurement{t, plant.state(), plant.speed_mps(), plant.steer_rad()};
   };
+  // Imperfections (docs/plants.md) only when the scenario asks for them; the
+  // controller then sees the channel's output while grading uses the truth.
+  const bool imperfect = sc.measurement.active();
+  MeasurementChannel channel(sc.measurement, period);
+  ActuationDelay actuation(sc.measurement.actuation_delay_s, period, {sc.start.steer_rad, 0.0});
+  auto measure = [&](double t) { return imperfect ? channel.observe(truth(t)) : truth(t); };
   // The evaluator follows the segment the controller reports, with its own
   // projection, so a controller cannot grade itself.
   PathProgress eval(path);
@@ -57,7 +72,7 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
     const Pose2 cp = trailer_point_pose(sc.vehicle, plant.state(), offset);
     eval.reset(cp.position(), cp.heading_rad);
   }
-  controller.reset(measure(0.0));
+  controller.reset(truth(0.0));
 
   const auto steps = static_cast<long>(std::floor(sc.duration_s / period + 1e-9));
   out.trace.reserve(static_cast<std::size_t>(steps) + 1);
@@ -72,23 +87,24 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   for (long k = 0; k <= steps; ++k) {
     const double t = static_cast<double>(k) * period;
     const Measurement m = measure(t);
+    const Measurement true_m = imperfect ? truth(t) : m;
     const auto t0 = std::chrono::steady_clock::now();
     const Command cmd = controller.step(m);
     const auto t1 = std::chrono::steady_clock::now();
     step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
 
     while (eval.segment_index() < cmd.segment) {
-      const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, offset);
+      const Pose2 cp = trailer_point_pose(sc.vehicle, true_m.state, offset);
       eval.advance(cp.position(), cp.heading_rad);
     }
-    const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, offset);
+    const Pose2 cp = trailer_point_pose(sc.vehicle, true_m.state, offset);
     const Projection& pr = eval.update(cp.position(), cp.heading_rad);
 
     TraceRow row;
     row.t_s = t;
-    row.state = m.state;
-    row.steer_rad = m.steer_rad;
-    row.speed_mps = m.speed_mps;
+    row.state = true_m.state;
+    row.steer_rad = true_m.steer_rad;
+    row.speed_mps = true_m.speed_mps;
     row.mode = cmd.mode;
     row.lateral_error_m = pr.lateral_error_m;
     row.heading_error_rad = pr.heading_error_rad;
@@ -106,7 +122,7 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
                         : cmd.mode;
     sum.sim_time_s = t;
 
-    if (std::abs(m.state.articulation_rad) > max_art) {
+    if (std::abs(true_m.state.articulation_rad) > max_art) {
       sum.jackknifed = true;
       sum.end_reason = "jackknife";
       break;
@@ -123,7 +139,8 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
     }
     if (k == steps) break;
     if (progress && k % 500 == 0) progress(t, sc.duration_s);
-    plant.advance({cmd.steer_rad, cmd.speed_mps}, period);
+    const PlantCommand pc{cmd.steer_rad, cmd.speed_mps};
+    plant.advance(imperfect ? actuation.push(pc) : pc, period);
   }
   sum.lateral_error = error_stats(ts, lat);
   sum.heading_error = error_stats(ts, head);

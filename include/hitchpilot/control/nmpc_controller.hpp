@@ -64,6 +64,19 @@ struct NmpcParams {
   /// heading error corrected by the curvature times the along-track offset
   /// (second order in the offset); false: the plain tangent-line errors.
   bool curvature_corrected_errors = true;
+  /// Predict with the speed the tracking base will command (its cruise,
+  /// acceleration and stop profile, from the measured speed and the distance
+  /// left on the segment); false: a constant motion_sign * cruise speed, as
+  /// the paper's controller predicts. With the constant speed a long horizon
+  /// runs past the end of the segment onto its straight extension and the
+  /// plan straightens out early before every stop on a curve.
+  bool predict_speed_profile = true;
+  /// Space the references by the control point's steady-state speed on the
+  /// path's curvature (the trailer point moves slower than the tractor on a
+  /// curve) and, for an off-axle control point, aim the trailer body at the
+  /// steady-state side-slip of that point; false: spacing by the tractor's
+  /// speed and the path heading as the body heading reference.
+  bool steady_state_references = true;
   /// Control period assumed before two measurements have been seen; after
   /// that the measured spacing of the measurement times is used.
   double control_period_s = 0.02;
@@ -134,9 +147,11 @@ class Transcription {
   int jacobian_nonzeros() const { return c_.steps * kStates * (kBlock + 1); }
   int hessian_nonzeros() const { return c_.steps * 21 + 15; }
 
-  /// Per solve: the signed speed, the measured initial node and the N+1 references.
-  void set_speed(double speed_mps) { speed_ = speed_mps; }
-  double speed() const { return speed_; }
+  /// Per solve: the signed speed of each interval, the measured initial node
+  /// and the N+1 references.
+  void set_speed(double speed_mps) { speeds_.assign(speeds_.size(), speed_mps); }
+  std::vector<double>& speeds() { return speeds_; }
+  const std::vector<double>& speeds() const { return speeds_; }
   void set_initial_state(const std::array<double, kStates>& z0) { z0_ = z0; }
   const std::array<double, kStates>& initial_state() const { return z0_; }
   std::vector<ReferencePoint>& references() { return ref_; }
@@ -156,14 +171,14 @@ class Transcription {
   void jacobian_values(double* values) const;
   void hessian_values(double obj_factor, const double* lambda, double* values) const;
 
-  /// One shooting interval: the state after step_s from z under rate u.
-  void propagate(const double* z, double u, double* z_next) const;
+  /// Shooting interval k: the state after step_s from z under rate u.
+  void propagate(int k, const double* z, double u, double* z_next) const;
   /// The control point's errors (lateral, heading) of state z against reference k.
   std::array<double, 2> errors(const double* z, int k) const;
 
  private:
   Config c_;
-  double speed_ = 1.0;
+  std::vector<double> speeds_;
   std::array<double, kStates> z0_{};
   std::vector<ReferencePoint> ref_;
   // From differentiate(): per interval, F's 5 values, gradients (6) and
@@ -194,7 +209,7 @@ class NmpcController final : public TrackingController {
  private:
   struct Solver;  // the IPOPT application and TNLP adapter
   bool solve(bool cold, double shift_s, double& steer_out, double& phi_out);
-  void build_references(const PathProgress& progress, double motion_sign, const VehicleState& s);
+  void build_references(const PathProgress& progress, double motion_sign, const Measurement& m);
   void cold_guess();
   void shifted_guess(double shift_s);
   double plan_steer_at(double t_s) const;
@@ -207,7 +222,7 @@ class NmpcController final : public TrackingController {
   std::vector<double> plan_w_, plan_zl_, plan_zu_, plan_lambda_;
   bool have_plan_ = false;
   double plan_time_s_ = 0.0;
-  double plan_speed_ = 0.0;
+  double plan_sign_ = 0.0;  ///< direction of motion the plan was made for
   std::size_t plan_segment_ = 0;
   // The next solve's starting point.
   std::vector<double> guess_w_, guess_zl_, guess_zu_, guess_lambda_;

@@ -7,9 +7,12 @@
 #include <vector>
 
 #include "hitchpilot/control/baselines.hpp"
+#include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/path/path.hpp"
+#include "hitchpilot/plant/dynamic_plant.hpp"
 #include "hitchpilot/plant/plant.hpp"
+#include "hitchpilot/sim/measurement.hpp"
 #include "hitchpilot/vehicle/geometry.hpp"
 
 namespace hitchpilot {
@@ -38,7 +41,10 @@ struct Scenario {
   /// speed limits) serves every controller.
   PredictiveParams predictive;
   BaselineParams baseline;              ///< Overrides for the classical peers.
+  NmpcParams nmpc;                      ///< Overrides for the NMPC peer.
   KinematicPlant::Settings kinematic;   ///< Kinematic plant settings.
+  DynamicPlantSettings dynamic;         ///< Dynamic plant settings (docs/plants.md).
+  MeasurementSettings measurement;      ///< Noise and delays; none by default.
 };
 
 /// The state the vehicle starts in.

@@ -1,0 +1,64 @@
+// `hitchpilot params`: the controller parameters a scenario runs with, after
+// every default has been derived from its geometry and speed.
+
+#include <cstdio>
+#include <memory>
+
+#include "cli_common.hpp"
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
+
+namespace hitchpilot::cli {
+
+namespace {
+
+const char* to_string(Averaging a) { return a == Averaging::kMean ? "mean" : "terminal-articulation"; }
+const char* to_string(CorrectionTrigger t) { return t == CorrectionTrigger::kShrink ? "shrink" : "absolute"; }
+
+int params_command(const std::vector<std::string>& files) {
+  for (const std::string& f : files) {
+    hitchpilot::Scenario sc;
+    try {
+      sc = hitchpilot::io::load_scenario_file(f);
+    } catch (const hitchpilot::io::ScenarioError& e) {
+      print_error(e.what());
+      return kExitInvalidInput;
+    }
+    PredictiveParams p = sc.predictive;
+    p.tracking.speed.cruise_mps = sc.speed_mps;
+    const PredictiveParams r = p.resolved(sc.vehicle);
+    const VehicleGeometry& g = sc.vehicle;
+    std::printf("%s (%s): L1 %.2f m, L2 %.2f m, M %+.2f m, max steer %.3f rad, %.3f rad/s, speed %.2f m/s\n",
+                f.c_str(), sc.name.c_str(), g.tractor_wheelbase_m, g.trailer_wheelbase_m, g.hitch_offset_m,
+                g.max_steer_rad, g.max_steer_rate_radps, sc.speed_mps);
+    std::printf("  safe articulation (jackknife beyond)  %.3f rad\n", g.max_articulation());
+    std::printf("  lateral_law                           %s\n", r.lateral_law.c_str());
+    std::printf("  law_distance                          %.3f m\n", *r.law_distance_m);
+    std::printf("  approach_angle                        %.3f rad\n", r.approach_angle_rad);
+    std::printf("  max_desired_articulation              %.3f rad\n", *r.max_desired_articulation_rad);
+    std::printf("  horizon                               %.3f m = %d steps of %.3f s at cruise\n", *r.horizon_m,
+                r.horizon_steps, *r.horizon_m / (r.horizon_steps * sc.speed_mps));
+    std::printf("  minimiser, averaging                  %s, %s%s\n", r.minimiser.c_str(), to_string(r.averaging),
+                r.rate_limited_prediction ? ", rate-limited prediction" : "");
+    std::printf("  correction_enter / exit (T_u / T_l)   %.3f / %.3f rad (%s)\n", *r.correction_enter_rad,
+                *r.correction_exit_rad, to_string(r.correction_trigger));
+    std::printf("  control point                         %+.3f m from the trailer axle\n",
+                r.tracking.control_offset_m);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_params_command(CLI::App& app, Action& action) {
+  auto files = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand(
+      "params", "Print the paper's controller parameters for scenarios, with the derived defaults filled in");
+  cmd->add_option("scenarios", *files, "Scenario files (JSON)")->required()->type_name("SCENARIO.json");
+  cmd->footer(std::string("Every parameter left out of a scenario is derived from its vehicle geometry and\n"
+                          "speed (docs/controller.md explains each rule); this shows the values a run uses.\n") +
+              kUnitsText);
+  cmd->callback([&action, files] { action = [files] { return params_command(*files); }; });
+}
+
+}  // namespace hitchpilot::cli

@@ -1,0 +1,96 @@
+// The classical peers against the physics they are known for: tractor-only
+// laws follow a line forward but jackknife a trailer in reverse and off-track
+// on a curve; their trailer cascades reverse a trailer onto a line. Also the
+// comparison writer's table.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "hitchpilot/io/comparison_output.hpp"
+#include "hitchpilot/sim/comparison.hpp"
+
+using namespace hitchpilot;
+
+namespace {
+
+Scenario line(Direction d, double offset_m) {
+  Scenario s;
+  s.name = "line";
+  const double end = d == Direction::kForward ? 80.0 : -80.0;
+  s.path = {{d, {{0, 0, 0, 0}, {end, 0, 0, 0}}}};
+  s.start.pose = {0.0, offset_m, 0.0};
+  s.duration_s = 120.0;
+  return s;
+}
+
+}  // namespace
+
+TEST(Baselines, EveryBaselineFollowsAForwardLine) {
+  for (const char* c : {"pure-pursuit", "stanley", "pure-pursuit-trailer", "stanley-trailer"}) {
+    const RunSummary s = run_scenario(line(Direction::kForward, 1.0), c).summary;
+    EXPECT_TRUE(s.reached_end) << c;
+    EXPECT_FALSE(s.jackknifed) << c;
+    EXPECT_LT(s.lateral_error.final_abs, 0.01) << c;
+  }
+}
+
+TEST(Baselines, TractorOnlyLawsJackknifeInReverse) {
+  // Reversing, the trailer's articulation is unstable unless something
+  // regulates it; a law that only looks at the tractor does not.
+  for (const char* c : {"pure-pursuit", "stanley"}) {
+    const RunSummary s = run_scenario(line(Direction::kBackward, 0.5), c).summary;
+    EXPECT_TRUE(s.jackknifed) << c;
+    EXPECT_FALSE(s.reached_end) << c;
+  }
+}
+
+TEST(Baselines, TrailerCascadesReverseOntoALine) {
+  for (const char* c : {"pure-pursuit-trailer", "stanley-trailer"}) {
+    const RunSummary s = run_scenario(line(Direction::kBackward, 0.5), c).summary;
+    EXPECT_TRUE(s.reached_end) << c;
+    EXPECT_FALSE(s.jackknifed) << c;
+    EXPECT_LT(s.lateral_error.final_abs, 0.01) << c;
+  }
+}
+
+TEST(Baselines, TractorPurePursuitOffTracksTheTrailerOnACircle) {
+  // A tractor on a circle of radius R pulls its trailer axle onto a smaller
+  // one: sqrt(R^2 + M^2 - L2^2) for the rear axle radius R (model section 1).
+  Scenario s;
+  s.name = "circle";
+  const double R = 20.0;
+  for (int i = 0; i <= 10; ++i) {
+    const double a = -0.5 * kPi + i * kPi / 4.0;
+    s.path.resize(1);
+    s.path[0].direction = Direction::kForward;
+    s.path[0].knots.push_back({R * std::cos(a), R * std::sin(a) + R, wrap_angle(a + 0.5 * kPi), 1.0 / R});
+  }
+  s.duration_s = 200.0;
+  const RunSummary r = run_scenario(s, "pure-pursuit").summary;
+  const VehicleGeometry& g = s.vehicle;
+  // The tractor tracks the trailer's circle, so the trailer runs inside it by about R - R2.
+  const double R2 = std::sqrt(R * R + g.hitch_offset_m * g.hitch_offset_m - g.trailer_wheelbase_m * g.trailer_wheelbase_m);
+  EXPECT_NEAR(r.lateral_error.steady_state, R - R2, 0.35 * (R - R2));
+  EXPECT_LT(run_scenario(s, "lombard2026").summary.lateral_error.steady_state, 0.005);
+}
+
+TEST(Comparison, RowsAndTablesCarryEveryRun) {
+  std::vector<ComparisonRow> rows;
+  for (const char* c : {"lombard2026", "pure-pursuit"}) rows.push_back(compare_one(line(Direction::kBackward, 0.3), c, ""));
+  EXPECT_GT(rows[0].steer_rate_rms_radps, 0.0);
+  const std::string csv = io::comparison_csv(rows);
+  EXPECT_EQ(csv.rfind("scenario,controller,plant,reached_end,jackknifed", 0), 0u);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  EXPECT_NE(csv.find("line,pure-pursuit,kinematic,false,true,jackknife"), std::string::npos);
+  const std::string md = io::comparison_markdown(rows, "test machine");
+  EXPECT_NE(md.find("| lombard2026 | end |"), std::string::npos);
+  EXPECT_NE(md.find("| pure-pursuit | JACKKNIFE |"), std::string::npos);
+  EXPECT_NE(md.find("Machine: test machine"), std::string::npos);
+}
+
+TEST(Comparison, RmsRateOfARamp) {
+  EXPECT_DOUBLE_EQ(rms_rate({0.0, 1.0, 2.0}, {0.0, 0.5, 1.0}), 0.5);
+  EXPECT_DOUBLE_EQ(rms_rate({0.0}, {1.0}), 0.0);
+}
