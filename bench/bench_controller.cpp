@@ -3,6 +3,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <string>
 
 #include "hitchpilot/sim/simulation.hpp"
@@ -72,7 +73,21 @@ void BM_Run_Docking300s(benchmark::State& st) {
   }
 }
 
+// A plant stepped through 300 s of simulated time at the 20 ms control period
+// with a slow steering sweep, forward then back: the plant's own cost.
+void BM_Plant_300s(benchmark::State& st, const std::string& plant_name) {
+  const Scenario sc;
+  for (auto _ : st) {
+    auto plant = make_plant(sc, plant_name);
+    plant->reset({}, 0.0, 0.0);
+    for (int k = 0; k < 15000; ++k) plant->advance({0.2 * std::sin(k * 0.001), k < 7500 ? 1.0 : -1.0}, 0.02);
+    benchmark::DoNotOptimize(plant->state());
+  }
+}
+
 void register_all() {
+  for (const std::string& p : plant_names())
+    benchmark::RegisterBenchmark(("Plant/" + p + "/300s").c_str(), BM_Plant_300s, p)->Unit(benchmark::kMillisecond);
   for (const std::string& c : controller_names()) {
     benchmark::RegisterBenchmark(("Call/" + c + "/forward").c_str(), BM_Call, c, Where::kForward);
     benchmark::RegisterBenchmark(("Call/" + c + "/near_cusp").c_str(), BM_Call, c, Where::kNearCusp);

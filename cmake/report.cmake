@@ -43,6 +43,9 @@ if(CMAKE_SCRIPT_MODE_FILE)
   file(WRITE "${OUTPUT}.tmp" "${text}")
   file(COPY_FILE "${OUTPUT}.tmp" "${OUTPUT}" ONLY_IF_DIFFERENT)
   file(REMOVE "${OUTPUT}.tmp")
+  # The stamp records that the embedding is up to date even when the source
+  # kept its old time stamp.
+  file(TOUCH "${OUTPUT}.stamp")
   return()
 endif()
 
@@ -82,12 +85,18 @@ add_custom_command(
   VERBATIM)
 
 add_custom_command(
-  OUTPUT ${hitchpilot_generated}/report_assets.cpp
+  OUTPUT ${hitchpilot_generated}/report_assets.cpp.stamp
+  BYPRODUCTS ${hitchpilot_generated}/report_assets.cpp
   COMMAND ${CMAKE_COMMAND} -DREPORT_JS=${hitchpilot_web_out}/report.js -DREPORT_CSS=${hitchpilot_web_out}/report.css
           -DOUTPUT=${hitchpilot_generated}/report_assets.cpp -P ${CMAKE_CURRENT_LIST_FILE}
   DEPENDS ${hitchpilot_web_out}/report.js ${hitchpilot_web_out}/report.css ${CMAKE_CURRENT_LIST_FILE}
   COMMENT "Embedding the report bundle"
   VERBATIM)
+
+# A target of its own, so every build checks the chain above; the source it
+# makes changes (and recompiles) only when the bundle's bytes do.
+add_custom_target(hitchpilot_report_assets DEPENDS ${hitchpilot_generated}/report_assets.cpp.stamp)
+add_dependencies(hitchpilot_io hitchpilot_report_assets)
 
 target_sources(hitchpilot_io PRIVATE
   ${PROJECT_SOURCE_DIR}/src/io/run_reader.cpp

@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <new>
 #include <random>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
@@ -101,6 +103,26 @@ TEST(LateralStage, OnTheCircleTheTargetIsTheExactSteadyState) {
   }
 }
 
+TEST(LateralStage, ReversingTheTargetStillTurnsTheTrailerBackToThePath) {
+  // Reversing along -x with the body facing +x, a trailer at y = 1 is right
+  // of the path as seen facing its travel. Whatever sign the law's output
+  // has, holding the articulation it asks for must bring the trailer back.
+  const VehicleGeometry g;
+  auto law = make_lateral_law("rear-wheel-feedback", 3.0);
+  const TrailerLateralStage stage(g, *law, 0.5);
+  const PathSegment line({Direction::kBackward, {{50, 0, 0, 0}, {0, 0, 0, 0}}}, "p");
+  const Projection right = line.project_global({20, 1.0}, 0.0);
+  ASSERT_LT(right.lateral_error_m, 0.0);
+  const double phi_des = stage.desired_articulation({right, &line, -1.0});
+  // Check against the model, not the law: hold that articulation and reverse
+  // a little; the trailer axle must move toward y = 0.
+  VehicleState s = state_from_trailer(g, {20, 1.0, 0.0}, phi_des);
+  const double kappa = equilibrium_tractor_curvature(g, phi_des);
+  const double y0 = trailer_axle_pose(g, s).y_m;
+  for (int i = 0; i < 100; ++i) s = rk4_step(g, s, -1.0, kappa, 0.01);
+  EXPECT_LT(trailer_axle_pose(g, s).y_m, y0);
+}
+
 TEST(LateralStage, TargetIsLimitedAndPointsBackToThePath) {
   const VehicleGeometry g;
   auto law = make_lateral_law("rear-wheel-feedback", 3.0);
@@ -171,6 +193,105 @@ TEST(Controller, BadMeasurementsGiveASafeStop) {
   EXPECT_EQ(cmd.speed_mps, 0.0);
   // Back to a good measurement, it drives again.
   EXPECT_EQ(c.step(good).status, ControlStatus::kOk);
+}
+
+TEST(Controller, StatechartEntersAboveTuAndLeavesAtTl) {
+  // The contract of the driving modes, read off the trace: every switch into
+  // a correction had a gap above T_u, every switch back one at or below T_l.
+  Scenario sc = docking_scenario();
+  for (CorrectionTrigger trigger : {CorrectionTrigger::kShrink, CorrectionTrigger::kAbsolute}) {
+    sc.predictive.correction_trigger = trigger;
+    PredictiveParams p = sc.predictive;
+    p.tracking.speed.cruise_mps = sc.speed_mps;
+    const PredictiveParams r = p.resolved(sc.vehicle);
+    const RunResult run = run_scenario(sc);
+    int entries = 0, exits = 0;
+    for (std::size_t i = 1; i < run.trace.size(); ++i) {
+      const TraceRow& a = run.trace[i - 1];
+      const TraceRow& b = run.trace[i];
+      const double gap = correction_gap(trigger, b.state.articulation_rad, b.articulation_target_rad);
+      if (a.mode == DrivingMode::kBackward && b.mode == DrivingMode::kCorrection) {
+        ++entries;
+        EXPECT_GT(gap, *r.correction_enter_rad) << "t=" << b.t_s;
+      }
+      if (a.mode == DrivingMode::kCorrection && b.mode == DrivingMode::kBackward) {
+        ++exits;
+        EXPECT_LE(gap, *r.correction_exit_rad) << "t=" << b.t_s;
+      }
+    }
+    EXPECT_GE(entries, 1);
+    EXPECT_EQ(entries, exits);
+    EXPECT_TRUE(run.summary.reached_end);
+  }
+}
+
+TEST(Controller, CorrectionGapCountsOnlyWhatReversingMustTakeBack) {
+  EXPECT_DOUBLE_EQ(correction_gap(CorrectionTrigger::kShrink, 0.0, 0.6), 0.0);   // growing comes by itself
+  EXPECT_DOUBLE_EQ(correction_gap(CorrectionTrigger::kShrink, 0.5, 0.2), 0.3);   // shrink on one side
+  EXPECT_DOUBLE_EQ(correction_gap(CorrectionTrigger::kShrink, 0.4, -0.3), 0.4);  // back through zero first
+  EXPECT_DOUBLE_EQ(correction_gap(CorrectionTrigger::kAbsolute, 0.4, -0.3), 0.7);
+}
+
+TEST(Controller, ReachedEndMeansStandingAtTheEndPoint) {
+  Scenario sc;
+  sc.name = "short";
+  sc.path = {{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}};
+  sc.duration_s = 60.0;
+  sc.start.pose = {0.0, 0.0, 0.0};
+  EXPECT_TRUE(run_scenario(sc).summary.reached_end);
+  // Abeam of the end, 8 m to the side, or 5 m past it: the controller stops
+  // (nothing left to drive) but the run did not reach the end.
+  for (const Pose2 start : {Pose2{20.0, 8.0, 0.0}, Pose2{25.0, 0.0, 0.0}}) {
+    sc.start.pose = start;
+    const RunSummary s = run_scenario(sc).summary;
+    EXPECT_FALSE(s.reached_end) << start.x_m << "," << start.y_m << " " << s.end_reason;
+  }
+}
+
+TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
+  // Random but valid paths (the Path constructor refuses the rest) and
+  // random starts around them: whatever happens, no throw, no NaN, limits held.
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int built = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Direction dir = trial % 2 ? Direction::kBackward : Direction::kForward;
+    const double sgn = sign_of(dir);
+    SegmentSpec spec{dir, {}};
+    double x = 0, y = 0, heading = 0.3 * u(rng);
+    for (int k = 0; k < 4; ++k) {
+      spec.knots.push_back({x, y, heading, 0.05 * u(rng)});
+      const double step = 6.0 + 4.0 * std::abs(u(rng));
+      x += sgn * step * std::cos(heading);
+      y += sgn * step * std::sin(heading);
+      heading += 0.5 * u(rng);
+    }
+    std::optional<Path> path;
+    try {
+      path.emplace(std::vector<SegmentSpec>{spec});
+    } catch (const PathError&) {
+      continue;
+    }
+    ++built;
+    Scenario sc;
+    sc.path = {spec};
+    sc.start.pose = {3.0 * u(rng), 3.0 * u(rng), 0.5 * u(rng)};
+    sc.start.articulation_rad = 0.4 * u(rng);
+    for (const std::string& name : controller_names()) {
+      if (name == "nmpc") continue;  // solver-based: covered by its own tests
+      auto c = make_controller(sc, *path, name);
+      KinematicPlant plant(sc.vehicle, {});
+      plant.reset(initial_state(sc), 0.0, 0.0);
+      c->reset({0.0, plant.state(), 0.0, 0.0});
+      for (int k = 0; k < 400; ++k) {
+        const Command cmd = c->step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+        ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps)) << name << " trial " << trial;
+        ASSERT_LE(std::abs(cmd.steer_rad), sc.vehicle.max_steer_rad);
+        plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+      }
+    }
+  }
+  EXPECT_GT(built, 30);
 }
 
 TEST(Controller, ParametersOutOfRangeAreRefusedByName) {

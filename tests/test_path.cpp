@@ -191,6 +191,25 @@ TEST(Path, RefusesUnusableKnotsNamingThem) {
             "accepted");
 }
 
+TEST(Path, RefusesKnotsThatDisagreeWithTheirDirection) {
+  auto field_of = [](const std::vector<SegmentSpec>& specs) {
+    try {
+      Path p(specs);
+    } catch (const PathError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  // Reversing with the body facing +x, the next knot must lie behind (-x).
+  EXPECT_EQ(field_of({{Direction::kBackward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}}), "path[0].knots[1]");
+  EXPECT_EQ(field_of({{Direction::kBackward, {{0, 0, 0, 0}, {-20, 0, 0, 0}}}}), "accepted");
+  EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 0}, {-20, 0, 0, 0}}}}), "path[0].knots[1]");
+  // A U-turn within one piece: both headings perpendicular to the chord.
+  EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 0}, {0, 6, kPi, 0}}}}), "path[0].knots[1]");
+  // Curvature far too large for the spacing makes the piece loop.
+  EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 100}, {10, 0, 0, 0}, {30, 0, 0, 0}}}}), "path[0].knots[1]");
+}
+
 TEST(PathProgress, MovesAcrossACuspWithoutConfusion) {
   // Forward out to x = 10 and backward over the same line: at the cusp both
   // segments hold the point, and progress must take the new one from its start.

@@ -161,6 +161,62 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(sc.kinematic.max_accel_mps2, 0.8);
 }
 
+TEST(ScenarioIo, DynamicPlantAndMeasurementFieldsMapOntoTheScenario) {
+  json j = minimal();
+  j["plant"] = {{"name", "dynamic"},         {"step", 0.002},           {"max_accel", 0.7},
+                {"preset", "farm-trailer"},  {"trailer_axles", 3},      {"axle_spread", 1.1},
+                {"tractor_mass", 5000},      {"tractor_inertia", 9000}, {"tractor_cg", 1.0},
+                {"trailer_mass", 2000},      {"trailer_inertia", 8000}, {"trailer_cg", 0.5},
+                {"payload_mass", 0},         {"payload_cg", 0.4},       {"friction", 0.6},
+                {"cornering_coefficient", 7}, {"steer_lag", 0.08},      {"pedal_limit", 0.25},
+                {"rolling_resistance", 0.02}};
+  j["measurement"] = {{"position_noise", 0.02}, {"heading_noise", 0.003}, {"articulation_noise", 0.004},
+                      {"delay", 0.04},          {"actuation_delay", 0.06}, {"seed", 12345}};
+  const hitchpilot::Scenario sc = parse(j);
+  const hitchpilot::DynamicPlantSettings& d = sc.dynamic;
+  EXPECT_EQ(sc.plant, "dynamic");
+  EXPECT_DOUBLE_EQ(d.step_s, 0.002);
+  EXPECT_DOUBLE_EQ(sc.kinematic.step_s, 0.002);
+  EXPECT_DOUBLE_EQ(d.max_accel_mps2, 0.7);
+  EXPECT_EQ(d.preset, "farm-trailer");
+  EXPECT_EQ(*d.trailer_axles, 3);
+  EXPECT_DOUBLE_EQ(*d.axle_spread_m, 1.1);
+  EXPECT_DOUBLE_EQ(*d.tractor_mass_kg, 5000);
+  EXPECT_DOUBLE_EQ(*d.tractor_inertia_kgm2, 9000);
+  EXPECT_DOUBLE_EQ(*d.tractor_cg_m, 1.0);
+  EXPECT_DOUBLE_EQ(*d.trailer_mass_kg, 2000);
+  EXPECT_DOUBLE_EQ(*d.trailer_inertia_kgm2, 8000);
+  EXPECT_DOUBLE_EQ(*d.trailer_cg_m, 0.5);
+  EXPECT_DOUBLE_EQ(*d.payload_mass_kg, 0.0);
+  EXPECT_DOUBLE_EQ(*d.payload_cg_m, 0.4);
+  EXPECT_DOUBLE_EQ(*d.friction, 0.6);
+  EXPECT_DOUBLE_EQ(*d.cornering_coefficient, 7.0);
+  EXPECT_DOUBLE_EQ(*d.steer_lag_s, 0.08);
+  EXPECT_DOUBLE_EQ(*d.pedal_limit_g, 0.25);
+  EXPECT_DOUBLE_EQ(*d.rolling_resistance, 0.02);
+  const hitchpilot::MeasurementSettings& m = sc.measurement;
+  EXPECT_DOUBLE_EQ(m.position_noise_m, 0.02);
+  EXPECT_DOUBLE_EQ(m.heading_noise_rad, 0.003);
+  EXPECT_DOUBLE_EQ(m.articulation_noise_rad, 0.004);
+  EXPECT_DOUBLE_EQ(m.delay_s, 0.04);
+  EXPECT_DOUBLE_EQ(m.actuation_delay_s, 0.06);
+  EXPECT_EQ(m.seed, 12345u);
+  EXPECT_TRUE(m.active());
+  // Leaving them out keeps the defaults: no imperfection, the pickup preset.
+  const hitchpilot::Scenario plain = parse(minimal());
+  EXPECT_FALSE(plain.measurement.active());
+  EXPECT_EQ(plain.dynamic.preset, "pickup");
+  EXPECT_FALSE(plain.dynamic.trailer_axles.has_value());
+}
+
+TEST(ScenarioIo, EveryPlantNameIsAccepted) {
+  for (const char* name : {"kinematic", "dynamic", "mujoco"}) {
+    json j = minimal();
+    j["plant"] = name;
+    EXPECT_EQ(parse(j).plant, name);
+  }
+}
+
 TEST(ScenarioIo, ControllerAndPlantMayBeGivenByName) {
   json j = minimal();
   j["controller"] = "lombard2026";
@@ -323,6 +379,25 @@ std::vector<InvalidCase> invalid_cases() {
       {"plant_step_tiny", [](json& j) { j["plant"] = {{"step", 1e-9}}; }, "plant.step"},
       {"zero_plant_accel", [](json& j) { j["plant"] = {{"max_accel", 0}}; }, "plant.max_accel"},
       {"description_not_string", [](json& j) { j["description"] = json::array(); }, "description"},
+      {"dynamic_bad_preset", [](json& j) { j["plant"] = {{"name", "dynamic"}, {"preset", "tank"}}; }, "plant.preset"},
+      {"dynamic_four_axles", [](json& j) { j["plant"] = {{"trailer_axles", 4}}; }, "plant.trailer_axles"},
+      {"dynamic_fractional_axles", [](json& j) { j["plant"] = {{"trailer_axles", 1.5}}; }, "plant.trailer_axles"},
+      {"dynamic_negative_mass", [](json& j) { j["plant"] = {{"tractor_mass", -1}}; }, "plant.tractor_mass"},
+      {"dynamic_string_friction", [](json& j) { j["plant"] = {{"friction", "high"}}; }, "plant.friction"},
+      {"dynamic_negative_payload", [](json& j) { j["plant"] = {{"payload_mass", -5}}; }, "plant.payload_mass"},
+      {"dynamic_cg_beyond_wheelbase", [](json& j) { j["plant"] = {{"trailer_cg", 7.0}}; }, "plant.trailer_cg"},
+      {"dynamic_spread_too_wide", [](json& j) { j["plant"] = {{"trailer_axles", 3}, {"axle_spread", 3.5}}; },
+       "plant.axle_spread"},
+      {"dynamic_front_unloaded", [](json& j) { j["plant"] = {{"tractor_cg", 0.0}}; }, "plant.tractor_cg"},
+      {"measurement_not_object", [](json& j) { j["measurement"] = 0.1; }, "measurement"},
+      {"measurement_unknown", [](json& j) { j["measurement"] = {{"noise", 0.1}}; }, "measurement.noise"},
+      {"measurement_negative_noise", [](json& j) { j["measurement"] = {{"position_noise", -0.1}}; },
+       "measurement.position_noise"},
+      {"measurement_huge_delay", [](json& j) { j["measurement"] = {{"delay", 100}}; }, "measurement.delay"},
+      {"measurement_negative_actuation_delay", [](json& j) { j["measurement"] = {{"actuation_delay", -1}}; },
+       "measurement.actuation_delay"},
+      {"measurement_fractional_seed", [](json& j) { j["measurement"] = {{"seed", 1.5}}; }, "measurement.seed"},
+      {"measurement_negative_seed", [](json& j) { j["measurement"] = {{"seed", -1}}; }, "measurement.seed"},
   };
 }
 

@@ -143,7 +143,7 @@ void add_report_commands(CLI::App& app, Action& action) {
                      "mode shaded (forward, backward, correction), a cursor following the replay;\n"
                      "click a plot to jump there, drag across one to zoom the time axis. Several runs\n"
                      "(e.g. the peers on one scenario) are overlaid, each with its colour; the modes\n"
-                     "shaded are those of the first run.\n"
+                     "shaded are those of the first run shown.\n"
                      "Each folder needs trace.csv, summary.json and scenario.json (written by `run`)\n"
                      "or --scenario. Body outlines are drawn from the wheelbases and hitch offset with\n"
                      "plausible overhangs and widths (the scenario gives none); see docs/report.md.\n") +

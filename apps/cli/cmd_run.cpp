@@ -110,6 +110,8 @@ int run_command(const RunOptions& o) {
       const std::vector<hitchpilot::io::RunData> runs = {hitchpilot::io::read_run_dir(o.out_dir)};
       hitchpilot::io::ReportOptions options;
       options.generator = "hitchpilot " HITCHPILOT_VERSION;
+      const std::filesystem::path parent = std::filesystem::path(o.report_file).parent_path();
+      if (!parent.empty()) std::filesystem::create_directories(parent);
       hitchpilot::io::write_file_atomically(o.report_file, hitchpilot::io::report_html(runs, options));
     } catch (const std::exception& e) {
       print_error("--report " + o.report_file + ": " + e.what());
@@ -121,7 +123,8 @@ int run_command(const RunOptions& o) {
     const std::filesystem::path dir(o.out_dir);
     std::cout << hitchpilot::io::human_summary(result.summary) << "wrote " << (dir / "trace.csv").string()
               << " (" << result.trace.size() << " rows)\n"
-              << "wrote " << (dir / "summary.json").string() << "\n";
+              << "wrote " << (dir / "summary.json").string() << "\n"
+              << "wrote " << (dir / hitchpilot::io::kRunScenarioFile).string() << "\n";
     if (!o.report_file.empty()) std::cout << "wrote " << o.report_file << "\n";
   }
   return kExitOk;

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -61,6 +62,7 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
               *r.max_articulation_rad <= g.max_articulation(),
           "max_articulation", "must be in (0, the vehicle's max_articulation]");
   require(std::isfinite(r.control_period_s) && r.control_period_s > 0.0, "control_period", "must be > 0");
+  require(std::isfinite(r.command_anchor_s) && r.command_anchor_s >= 0.0, "command_anchor", "must be >= 0 s");
   const NmpcWeights& w = r.weights;
   require(finite_nonnegative(w.lateral) && finite_nonnegative(w.heading) && finite_nonnegative(w.steer_rate) &&
               finite_nonnegative(w.terminal_lateral) && finite_nonnegative(w.terminal_heading) &&
@@ -204,6 +206,8 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   guess_w_ = plan_w_, guess_zl_ = plan_zl_, guess_zu_ = plan_zu_, guess_lambda_ = plan_lambda_;
   residual_.assign(m, 0.0);
   stats_.solve_time_us.reserve(1 << 14);
+  stats_.solve_cpu_us.reserve(1 << 14);
+  stats_.solve_iterations.reserve(1 << 14);
   period_s_ = p_.control_period_s;
 
   const NmpcSolverOptions& s = p_.solver;
@@ -237,6 +241,7 @@ NmpcController::~NmpcController() = default;
 
 void NmpcController::on_reset() {
   have_plan_ = false;
+  have_command_ = false;
   seen_measurement_ = false;
   period_s_ = p_.control_period_s;
 }
@@ -439,6 +444,8 @@ bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double&
 TrackingController::SteeringDecision NmpcController::steer(const Measurement& m, const PathProgress& progress,
                                                            double motion_sign) noexcept {
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
+  stats_.last_iterations = 0;
   const PathSegment& seg = progress.segment();
   const double travel_sign = sign_of(seg.direction());
   SteeringDecision d;
@@ -459,9 +466,13 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
                     !(shift >= 0.0) || shift >= p_.horizon_steps * p_.step_s();
 
   const VehicleState& s = m.state;
-  tr_.set_initial_state({s.x_m, s.y_m, s.heading_rad, s.articulation_rad,
-                         clamp_abs(m.steer_rad, geometry().max_steer_rad)});
-  double steer = m.steer_rad, phi = s.articulation_rad;
+  const VehicleGeometry& g = geometry();
+  const double measured_steer = clamp_abs(m.steer_rad, g.max_steer_rad);
+  const bool from_command = p_.plan_from_command && have_command_ &&
+                            std::abs(last_command_rad_ - measured_steer) <= g.max_steer_rate_radps * p_.command_anchor_s;
+  const double steer0 = from_command ? last_command_rad_ : measured_steer;
+  tr_.set_initial_state({s.x_m, s.y_m, s.heading_rad, s.articulation_rad, steer0});
+  double steer = steer0, phi = s.articulation_rad;
   bool ok = false;
   try {
     build_references(progress, sign, m);
@@ -478,18 +489,20 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
     ++stats_.failures;
     // Keep driving the previous plan if it is for this segment and gear.
     if (!cold) steer = plan_steer_at(shift + period_s_), phi = plan_w_[nmpc::kBlock + 3];
-    else steer = m.steer_rad, phi = s.articulation_rad;
+    else steer = steer0, phi = s.articulation_rad;
   }
-  d.steer_rad = std::isfinite(steer) ? steer : clamp_abs(m.steer_rad, geometry().max_steer_rad);
+  d.steer_rad = std::isfinite(steer) ? clamp_abs(steer, g.max_steer_rad) : steer0;
+  last_command_rad_ = d.steer_rad;
+  have_command_ = true;
   d.articulation_target_rad = std::isfinite(phi) ? phi : 0.0;
   const auto t1 = std::chrono::steady_clock::now();
-  if (stats_.solve_time_us.size() < stats_.solve_time_us.capacity())
+  const std::clock_t c1 = std::clock();
+  try {  // reserved for 2^14 calls; beyond that the vectors grow
     stats_.solve_time_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-  else
-    try {
-      stats_.solve_time_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-    } catch (...) {
-    }
+    stats_.solve_cpu_us.push_back(1e6 * static_cast<double>(c1 - c0) / CLOCKS_PER_SEC);
+    stats_.solve_iterations.push_back(stats_.last_iterations);
+  } catch (...) {
+  }
   return d;
 }
 

@@ -121,9 +121,12 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   d.mode = correcting_ ? DrivingMode::kCorrection
                        : (travel_sign > 0 ? DrivingMode::kForward : DrivingMode::kBackward);
   // Predict with the way the vehicle really moves: while braking for a gear
-  // change it still moves in the old direction.
-  const PredictiveResult r = predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign,
-                                                  motion_sign * cruise, horizon_);
+  // change it still moves in the old direction; standing, it is about to move
+  // in the gear just chosen (a correction starts or ends at a standstill).
+  const bool standing = std::abs(m.speed_mps) < p_.tracking.stopped_speed_mps;
+  const double sign = standing ? d.gear : motion_sign;
+  const PredictiveResult r =
+      predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise, horizon_);
   d.steer_rad = r.steer_rad;
   d.articulation_target_rad = r.first_phi_des_rad;
   return d;

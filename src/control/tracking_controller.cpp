@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "hitchpilot/vehicle/steering_actuator.hpp"
 
@@ -24,13 +25,32 @@ const char* to_string(ControlStatus s) {
     case ControlStatus::kInvalidMeasurement: return "invalid-measurement";
     case ControlStatus::kLostPath: return "lost-path";
     case ControlStatus::kArticulationUnsafe: return "articulation-unsafe";
+    case ControlStatus::kNumericalFailure: return "numerical-failure";
   }
   return "invalid-measurement";
 }
 
+std::string TrackingParams::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(speed.cruise_mps)) return "speed: must be a finite number > 0";
+  if (!positive(speed.max_accel_mps2)) return "max_accel: must be a finite number > 0";
+  if (!positive(speed.max_decel_mps2)) return "max_decel: must be a finite number > 0";
+  if (!positive(speed.creep_mps)) return "creep_speed: must be a finite number > 0";
+  if (!positive(speed.stop_tolerance_m)) return "stop_tolerance: must be a finite number > 0";
+  if (!std::isfinite(control_offset_m)) return "control_point: must be a finite number";
+  if (!positive(lost_path_m)) return "lost_path: must be a finite number > 0";
+  if (!positive(stopped_speed_mps)) return "stopped_speed: must be a finite number > 0";
+  if (!(correction_speed_fraction > 0.0 && correction_speed_fraction <= 1.0))
+    return "correction_speed_fraction: must be in (0, 1]";
+  return {};
+}
+
 TrackingController::TrackingController(const VehicleGeometry& g, const Path& path,
                                        const TrackingParams& params)
-    : g_(g), params_(params), progress_(path) {}
+    : g_(g), params_(params), progress_(path) {
+  if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
+  if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
+}
 
 void TrackingController::reset(const Measurement& m) {
   const Pose2 cp = control_point(m.state);
@@ -39,10 +59,12 @@ void TrackingController::reset(const Measurement& m) {
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
+  last_speed_command_mps_ = 0.0;
   on_reset();
 }
 
-Command TrackingController::safe_stop(ControlStatus why, const Measurement&) const {
+Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
+  last_speed_command_mps_ = 0.0;
   Command c;
   c.steer_rad = last_steer_rad_;
   c.speed_mps = 0.0;
@@ -61,8 +83,12 @@ Command TrackingController::step(const Measurement& m) noexcept {
     return safe_stop(ControlStatus::kArticulationUnsafe, m);
 
   const Pose2 cp = control_point(s);
-  progress_.update(cp.position(), cp.heading_rad);
-  if (std::abs(progress_.projection().lateral_error_m) > params_.lost_path_m)
+  const Projection& p = progress_.update(cp.position(), cp.heading_rad);
+  if (!all_finite(p.s_m, p.lateral_error_m, p.heading_error_rad, p.curvature_per_m))
+    return safe_stop(ControlStatus::kNumericalFailure, m);
+  // Lost: too far across the path, or too far before its start or past its
+  // end along the straight extensions.
+  if (std::abs(p.lateral_error_m) > params_.lost_path_m || std::abs(p.cursor.beyond_m) > params_.lost_path_m)
     return safe_stop(ControlStatus::kLostPath, m);
 
   const bool standing = std::abs(m.speed_mps) < params_.stopped_speed_mps;
@@ -72,20 +98,25 @@ Command TrackingController::step(const Measurement& m) noexcept {
       return safe_stop(ControlStatus::kFinished, m);
     }
     progress_.advance(cp.position(), cp.heading_rad);
+    // Standing at the cusp, the next gear is the new segment's.
+    last_gear_ = sign_of(progress_.segment().direction());
   }
 
   const double motion_sign = standing ? last_gear_ : (m.speed_mps > 0.0 ? 1.0 : -1.0);
   const SteeringDecision d = steer(m, progress_, motion_sign);
+  if (!all_finite(d.steer_rad, d.articulation_target_rad, d.gear)) return safe_stop(ControlStatus::kNumericalFailure, m);
 
-  // The speed command moves from the measured speed by at most one control
-  // period's worth of acceleration: the first call and any pause count as one
-  // 20 ms period so a stopped vehicle starts at once.
+  // The speed command moves from the previous command by at most one control
+  // period's worth of acceleration (the first call and any pause count as one
+  // 20 ms period). Ramping from the command, not the measurement, keeps an
+  // overspeed the plant did not ask for (a loaded trailer pushing the tractor)
+  // out of the command: the speed loop below brakes it instead of following it.
   const double dt = m.time_s > last_time_s_ ? std::min(m.time_s - last_time_s_, 0.1) : 0.02;
   last_time_s_ = m.time_s;
 
   Command c;
-  c.steer_rad = std::isfinite(d.steer_rad) ? clamp_abs(d.steer_rad, g_.max_steer_rad) : last_steer_rad_;
-  c.articulation_target_rad = std::isfinite(d.articulation_target_rad) ? d.articulation_target_rad : 0.0;
+  c.steer_rad = clamp_abs(d.steer_rad, g_.max_steer_rad);
+  c.articulation_target_rad = d.articulation_target_rad;
   c.segment = progress_.segment_index();
   c.mode = d.mode;
   double target = 0.0;  // brake to a stop before a gear change
@@ -96,11 +127,8 @@ Command TrackingController::step(const Measurement& m) noexcept {
                                  : speed_to_stop(params_.speed, progress_.remaining_m());
     target = d.gear * magnitude;
   }
-  // At a planned stop the command goes to zero at once: the profile already
-  // braked, and ramping would roll past the stop point.
-  c.speed_mps = target == 0.0 && std::abs(m.speed_mps) <= params_.speed.creep_mps
-                    ? 0.0
-                    : ramp_speed(params_.speed, standing ? 0.0 : m.speed_mps, target, dt);
+  c.speed_mps = ramp_speed(params_.speed, last_speed_command_mps_, target, dt);
+  last_speed_command_mps_ = c.speed_mps;
   if (c.speed_mps == 0.0 && standing) c.mode = DrivingMode::kStopped;
   last_steer_rad_ = c.steer_rad;
   return c;

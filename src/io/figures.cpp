@@ -384,9 +384,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
            << "set xlabel 'x [m]'\n"
            << "set ylabel " << quoted(equal_axes ? "y [m]" : "y [m] (scale differs from x)") << "\n"
            << "plot " << data("goal.dat") << " with filledcurves closed fillcolor rgb '#9a9a9a' "
-           << "fillstyle solid 0.55 noborder title 'dock / end', \\\n"
-           << "  " << data("path.dat") << " with lines linewidth 1.5 dashtype 2 linecolor rgb '#000000' "
-           << "title 'path'";
+           << "fillstyle solid 0.55 noborder title 'dock / end'";
         if (equal_axes)
           gp << ", \\\n  " << data("start.dat") << " with lines linewidth 0.8 linecolor rgb '#8c8c8c' title 'start'";
         for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -397,6 +395,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
             gp << ", \\\n  " << data("run" + k + "-end.dat") << " with lines linewidth 0.9 linecolor rgb '"
                << colour << "' notitle";
         }
+        // The path last, thin and dashed, so a trail that follows it well hides none of it.
+        gp << ", \\\n  " << data("path.dat") << " with lines linewidth 1.2 dashtype 2 linecolor rgb '#000000' "
+           << "title 'path'";
         gp << "\nset size noratio\nset autoscale x\nset autoscale y\n";
       } else {
         const bool lateral = figure == "lateral-error";

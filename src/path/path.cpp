@@ -26,6 +26,15 @@ double speed_integral(const QuinticHermite& q, double a, double b) {
 
 Vec2 left_normal(Vec2 t) { return {-t.y, t.x}; }
 
+// The constructor refuses pieces whose parametric speed nears zero; this floor
+// only keeps a divide finite should a query land exactly on such a point.
+constexpr double kMinParametricSpeed = 1e-9;
+
+Vec2 unit_tangent(const QuinticHermite& q, double u) {
+  const Vec2 d = q.d1(u);
+  return (1.0 / std::max(norm(d), kMinParametricSpeed)) * d;
+}
+
 }  // namespace
 
 PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
@@ -49,6 +58,15 @@ PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
                       "repeats the position of the knot before it");
     // Travel tangent: the body heading, turned around in reverse.
     const Vec2 ta = sgn * unit(a.heading_rad), tb = sgn * unit(b.heading_rad);
+    const std::string pair = "knots[" + std::to_string(i) + "] to knots[" + std::to_string(i + 1) + "]";
+    // Each knot's travel direction must point along the chord, or the piece
+    // starts by driving away from the next knot and turns back on itself.
+    if (dot(pb - pa, ta) <= 1e-9 * chord || dot(pb - pa, tb) <= 1e-9 * chord)
+      throw PathError(field + ".knots[" + std::to_string(i + 1) + "]",
+                      "from " + pair + " the headings do not point along the way from one knot to the next (" +
+                          std::string(to_string(direction_)) +
+                          " segment; in reverse the next knot lies behind the body heading), or the turn between "
+                          "them is 90 deg or more: add knots");
     pieces_.emplace_back(HermiteEnds{pa, chord * ta, chord * chord * a.curvature_per_m * left_normal(ta),
                                      pb, chord * tb, chord * chord * b.curvature_per_m * left_normal(tb)});
     const QuinticHermite& q = pieces_.back();
@@ -58,12 +76,22 @@ PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
       s += speed_integral(q, static_cast<double>(k) / kTable, static_cast<double>(k + 1) / kTable);
       s_table_.push_back(s);
     }
+    // A piece much longer than its chord, or one whose parametric speed
+    // nearly vanishes, loops or cusps inside: the knot curvatures do not fit
+    // the knot spacing. Projection needs a regular curve, so refuse it.
+    double min_speed = std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= 4 * kTable; ++k) min_speed = std::min(min_speed, norm(q.d1(static_cast<double>(k) / (4 * kTable))));
+    if (s > 3.0 * chord || min_speed < 0.05 * chord)
+      throw PathError(field + ".knots[" + std::to_string(i + 1) + "]",
+                      "the spline from " + pair + " loops or turns back (" + std::to_string(s) +
+                          " m long for a chord of " + std::to_string(chord) +
+                          " m): the curvatures are too large for the knot spacing");
     piece_start_s_.push_back(piece_start_s_.back() + s);
   }
 }
 
 double PathSegment::piece_arc_length(std::size_t piece, double u) const {
-  u = std::clamp(u, 0.0, 1.0);
+  u = std::isfinite(u) ? std::clamp(u, 0.0, 1.0) : 0.0;
   const int k = std::min(kTable - 1, static_cast<int>(u * kTable));
   const double* table = &s_table_[piece * (kTable + 1)];
   return table[k] + speed_integral(pieces_[piece], static_cast<double>(k) / kTable, u);
@@ -83,16 +111,15 @@ Projection PathSegment::make_projection(const PathCursor& c, Vec2 point, double 
     const bool before = c.beyond_m < 0.0;
     const QuinticHermite& q = before ? pieces_.front() : pieces_.back();
     const double ue = before ? 0.0 : 1.0;
-    const Vec2 d = q.d1(ue);
-    t = (1.0 / norm(d)) * d;
+    t = unit_tangent(q, ue);
     r.point = q.position(ue) + c.beyond_m * t;
     r.curvature_per_m = 0.0;
     r.s_m = before ? c.beyond_m : length_m() + c.beyond_m;
   } else {
     const QuinticHermite& q = pieces_[c.piece];
     const Vec2 d = q.d1(c.u), a = q.d2(c.u);
-    const double speed = norm(d);
-    t = (1.0 / speed) * d;
+    const double speed = std::max(norm(d), kMinParametricSpeed);
+    t = unit_tangent(q, c.u);
     r.point = q.position(c.u);
     r.curvature_per_m = cross(d, a) / (speed * speed * speed);
     r.s_m = piece_start_s_[c.piece] + piece_arc_length(c.piece, c.u);
@@ -121,7 +148,7 @@ Projection PathSegment::at(double s) const {
     double u = (kk + std::clamp(frac, 0.0, 1.0)) / kTable;
     for (int i = 0; i < 6; ++i) {
       const double err = piece_arc_length(c.piece, u) - target;
-      u = std::clamp(u - err / norm(pieces_[c.piece].d1(u)), 0.0, 1.0);
+      u = std::clamp(u - err / std::max(norm(pieces_[c.piece].d1(u)), kMinParametricSpeed), 0.0, 1.0);
       if (std::abs(err) < 1e-12) break;
     }
     c.u = u;
@@ -133,6 +160,7 @@ Projection PathSegment::at(double s) const {
 Projection PathSegment::project_near(Vec2 point, double body_heading, const PathCursor& hint) const {
   std::size_t piece = std::min(hint.piece, pieces_.size() - 1);
   double u = hint.beyond_m < 0.0 ? 0.0 : (hint.beyond_m > 0.0 ? 1.0 : std::clamp(hint.u, 0.0, 1.0));
+  if (!std::isfinite(u)) u = 0.0;
   int crossings = 0;
   PathCursor c{piece, u, 0.0};
   for (int iter = 0; iter < 30; ++iter) {
@@ -140,7 +168,7 @@ Projection PathSegment::project_near(Vec2 point, double body_heading, const Path
     const Vec2 r = q.position(u) - point;
     const Vec2 d = q.d1(u), a = q.d2(u);
     const double g = dot(r, d);
-    const double dd = dot(d, d);
+    const double dd = std::max(dot(d, d), kMinParametricSpeed);
     double h = dd + dot(r, a);
     if (h < 0.1 * dd) h = dd;  // far from convex: fall back to a gradient step.
     const double du = std::clamp(-g / h, -0.5, 0.5);
@@ -149,7 +177,7 @@ Projection PathSegment::project_near(Vec2 point, double body_heading, const Path
       if (piece == 0) {
         // The closest point lies on the extension before the start, if the
         // point is behind the start tangent.
-        const Vec2 t = (1.0 / std::sqrt(dd)) * q.d1(0.0);
+        const Vec2 t = unit_tangent(q, 0.0);
         const double along = dot(point - q.position(0.0), t);
         c = {0, 0.0, along < 0.0 ? along : 0.0};
         if (u == 0.0 || along < 0.0) break;
@@ -166,7 +194,7 @@ Projection PathSegment::project_near(Vec2 point, double body_heading, const Path
     }
     if (un > 1.0) {
       if (piece + 1 == pieces_.size()) {
-        const Vec2 t = (1.0 / norm(q.d1(1.0))) * q.d1(1.0);
+        const Vec2 t = unit_tangent(q, 1.0);
         const double along = dot(point - q.position(1.0), t);
         c = {piece, 1.0, along > 0.0 ? along : 0.0};
         if (u == 1.0 || along > 0.0) break;
@@ -201,8 +229,7 @@ Projection PathSegment::project_global(Vec2 point, double body_heading) const {
   auto extension = [&](bool before) -> Candidate {
     const QuinticHermite& q = before ? pieces_.front() : pieces_.back();
     const double ue = before ? 0.0 : 1.0;
-    const Vec2 d = q.d1(ue);
-    const Vec2 t = (1.0 / norm(d)) * d;
+    const Vec2 t = unit_tangent(q, ue);
     const Vec2 r = point - q.position(ue);
     const double along = dot(r, t);
     const bool beyond = before ? along < 0.0 : along > 0.0;

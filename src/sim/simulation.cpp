@@ -9,6 +9,7 @@
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/path/path_progress.hpp"
 #include "hitchpilot/plant/dynamic_plant.hpp"
+#include "hitchpilot/plant/mujoco_plant.hpp"
 #include "hitchpilot/sim/measurement.hpp"
 
 namespace hitchpilot {
@@ -16,7 +17,7 @@ namespace hitchpilot {
 std::vector<std::string> controller_names() {
   return {"lombard2026", "pure-pursuit", "stanley", "pure-pursuit-trailer", "stanley-trailer", "nmpc"};
 }
-std::vector<std::string> plant_names() { return {"kinematic", "dynamic"}; }
+std::vector<std::string> plant_names() { return {"kinematic", "dynamic", "mujoco"}; }
 
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path, const std::string& name) {
   const std::string n = name.empty() ? sc.controller : name;
@@ -41,6 +42,13 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc, const std::string& name) {
   const std::string n = name.empty() ? sc.plant : name;
   if (n == "kinematic") return std::make_unique<KinematicPlant>(sc.vehicle, sc.kinematic);
   if (n == "dynamic") return std::make_unique<DynamicPlant>(sc.vehicle, sc.dynamic);
+  if (n == "mujoco") {
+    // MuJoCo's own timestep: the dynamic plant's 1 ms default is refined
+    // more than its contacts need; 2 ms unless the scenario sets plant.step.
+    DynamicPlantSettings s = sc.dynamic;
+    if (s.step_s == DynamicPlantSettings{}.step_s) s.step_s = 0.002;
+    return std::make_unique<MujocoPlant>(sc.vehicle, s);
+  }
   throw std::invalid_argument("plant: unknown plant \"" + n + "\"");
 }
 
@@ -128,8 +136,11 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
       break;
     }
     if (cmd.status == ControlStatus::kFinished) {
-      const bool last = eval.on_last_segment();
-      sum.reached_end = last && eval.remaining_m() <= sc.predictive.tracking.speed.stop_tolerance_m + 0.05;
+      // Judged by the evaluator, not the controller: the control point must
+      // stand near the end point itself, not anywhere abeam of it or past it.
+      const Knot& end = sc.path.back().knots.back();
+      const double miss = norm(cp.position() - Vec2{end.x_m, end.y_m});
+      sum.reached_end = eval.on_last_segment() && miss <= kReachedEndToleranceM;
       sum.end_reason = sum.reached_end ? "reached_end" : "finished_off_end";
       break;
     }

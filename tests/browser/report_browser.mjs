@@ -184,7 +184,9 @@ try {
   // --- the picture: a fixed moment, so regenerated figures change only when the report does
   const shown = shownAt !== null ? Number(shownAt) : start.tEnd * 0.55;
   await page.evaluate((t) => window.hitchpilotReport.seek(t), shown);
+  // No hover cursor and no focus ring from the clicks above in the picture.
   await page.mouse.move(0, 0);
+  await page.evaluate(() => document.activeElement && document.activeElement.blur());
   fs.mkdirSync(path.dirname(screenshot), { recursive: true });
   await page.screenshot({ path: screenshot, fullPage: true });
   check(fs.statSync(screenshot).size > 10000, 'screenshot saved', screenshot);

@@ -157,7 +157,7 @@ export class Replay {
       const run = this.runs.find((r) => r.visible) || this.runs[0];
       const d = run.drawing;
       const length = d.tractor_front + run.vehicle.tractor_wheelbase + d.tractor_rear + run.vehicle.trailer_wheelbase + d.trailer_rear;
-      this.view.scale = Math.min(this.cssWidth, this.cssHeight) / (2.5 * length);
+      this.view.scale = Math.min(this.cssWidth, this.cssHeight) / (1.6 * length);
     } else {
       this.fit();
     }

@@ -27,6 +27,7 @@ enum class ControlStatus {
   kInvalidMeasurement,   ///< A non-finite value in the measurement.
   kLostPath,             ///< The control point is too far from the path.
   kArticulationUnsafe,   ///< |articulation| beyond the safe range.
+  kNumericalFailure,     ///< The law produced a non-finite value (a defect; reported, never passed on).
 };
 const char* to_string(ControlStatus s);
 

@@ -27,9 +27,9 @@ namespace hitchpilot {
 struct NmpcWeights {
   double lateral = 1.0;              ///< per m^2 s: lateral error at nodes 1..N-1
   double heading = 2.0;              ///< per rad^2 s: heading error at nodes 1..N-1
-  double steer_rate = 0.5;           ///< per (rad/s)^2 s: steering-rate effort on every interval
-  double terminal_lateral = 5.0;     ///< per m^2: lateral error at node N
-  double terminal_heading = 10.0;    ///< per rad^2: heading error at node N
+  double steer_rate = 0.01;          ///< per (rad/s)^2 s: steering-rate effort on every interval
+  double terminal_lateral = 10.0;    ///< per m^2: lateral error at node N
+  double terminal_heading = 20.0;    ///< per rad^2: heading error at node N
   /// per rad^2: articulation at node N against the steady-state articulation
   /// of the path's curvature there (keeps a reversing trailer stabilisable
   /// beyond the horizon).
@@ -45,7 +45,10 @@ struct NmpcSolverOptions {
   double acceptable_tolerance = 1e-4;  ///< IPOPT acceptable_tol
   double max_cpu_time_s = 1e6;         ///< IPOPT max_cpu_time
   bool warm_start = true;              ///< Warm start from the shifted previous plan (primal and dual).
-  double warm_start_mu = 1e-4;         ///< mu_init of a warm-started solve (cold: IPOPT's 0.1).
+  /// mu_init of a warm-started solve (a cold start uses IPOPT's 0.1). The
+  /// shifted plan is already near the optimum, so the barrier starts near
+  /// where the last solve ended: one iteration is then typical.
+  double warm_start_mu = 1e-8;
   bool exact_hessian = true;           ///< false: IPOPT's limited-memory quasi-Newton instead.
   int print_level = 0;                 ///< IPOPT print_level (0: silent).
 };
@@ -77,6 +80,14 @@ struct NmpcParams {
   /// steady-state side-slip of that point; false: spacing by the tractor's
   /// speed and the path heading as the body heading reference.
   bool steady_state_references = true;
+  /// Start the plan's steering from the last command rather than the
+  /// measured road-wheel angle, as long as the two agree within
+  /// max_steer_rate * command_anchor_s (else, and after a reset, from the
+  /// measurement). The steering servo tracks the command; planning from a
+  /// lagging measurement would make every command only a fraction of the
+  /// planned change (docs/nmpc.md, "Steering channel").
+  bool plan_from_command = true;
+  double command_anchor_s = 0.3;
   /// Control period assumed before two measurements have been seen; after
   /// that the measured spacing of the measurement times is used.
   double control_period_s = 0.02;
@@ -100,9 +111,13 @@ struct NmpcStats {
   long iterations = 0;        ///< Sum of IPOPT iterations.
   int last_iterations = 0;
   int last_status = 0;        ///< Ipopt::ApplicationReturnStatus of the last solve.
-  /// Wall-clock time of each solve (building the problem, IPOPT, reading the
-  /// result), in microseconds; measured only, never fed back.
+  /// Per call of steer(), in call order: wall-clock time (building the
+  /// problem, IPOPT, reading the result), the process CPU time over the same
+  /// span (std::clock; less sensitive to other load on the machine), both in
+  /// microseconds, and IPOPT's iteration count. Measured only, never fed back.
   std::vector<double> solve_time_us;
+  std::vector<double> solve_cpu_us;
+  std::vector<int> solve_iterations;
 };
 
 namespace nmpc {
@@ -228,6 +243,8 @@ class NmpcController final : public TrackingController {
   std::vector<double> guess_w_, guess_zl_, guess_zu_, guess_lambda_;
   std::vector<double> residual_;  ///< scratch: the constraint residual of an unconverged iterate
   double last_time_s_ = 0.0;
+  double last_command_rad_ = 0.0;
+  bool have_command_ = false;
   double period_s_ = 0.02;
   bool seen_measurement_ = false;
 };

@@ -25,12 +25,12 @@ inline double speed_to_stop(const SpeedLimits& l, double remaining_m) {
 }
 
 /// The signed speed to command next: toward `target_mps`, changing the
-/// measured speed by at most the acceleration (speeding up) or deceleration
+/// previous command by at most the acceleration (speeding up) or deceleration
 /// (slowing down) limit over dt_s, so gear changes and stops are gentle.
-inline double ramp_speed(const SpeedLimits& l, double measured_mps, double target_mps, double dt_s) {
-  const bool slowing = std::abs(target_mps) < std::abs(measured_mps) || target_mps * measured_mps < 0.0;
+inline double ramp_speed(const SpeedLimits& l, double previous_mps, double target_mps, double dt_s) {
+  const bool slowing = std::abs(target_mps) < std::abs(previous_mps) || target_mps * previous_mps < 0.0;
   const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * std::max(dt_s, 0.0);
-  return std::clamp(target_mps, measured_mps - step, measured_mps + step);
+  return std::clamp(target_mps, previous_mps - step, previous_mps + step);
 }
 
 }  // namespace hitchpilot

@@ -3,6 +3,8 @@
 // measurement checks, progress along the segments, gear changes, the speed
 // profile and the safe stops. Concrete controllers supply steer().
 
+#include <string>
+
 #include "hitchpilot/control/controller.hpp"
 #include "hitchpilot/control/speed_profile.hpp"
 #include "hitchpilot/path/path_progress.hpp"
@@ -20,10 +22,14 @@ struct TrackingParams {
   double stopped_speed_mps = 1e-3;
   /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
   double correction_speed_fraction = 1.0;
+
+  /// Empty when usable, else "field: reason" for the first bad field.
+  std::string validate() const;
 };
 
 class TrackingController : public Controller {
  public:
+  /// Throws std::invalid_argument ("field: reason") for unusable parameters.
   TrackingController(const VehicleGeometry& g, const Path& path, const TrackingParams& params);
   void reset(const Measurement& m) override;
   Command step(const Measurement& m) noexcept final;
@@ -39,8 +45,9 @@ class TrackingController : public Controller {
     double gear = 1.0;  ///< Direction it wants to move in: +1 or -1.
     double articulation_target_rad = 0.0;
   };
-  /// `motion_sign` is the sign of the measured speed, or the last gear when
-  /// standing still: steering for the way the vehicle actually moves.
+  /// `motion_sign` is the sign of the measured speed, or when standing still
+  /// the gear last chosen (the new segment's at a cusp): steering for the way
+  /// the vehicle actually moves.
   virtual SteeringDecision steer(const Measurement& m, const PathProgress& progress,
                                  double motion_sign) noexcept = 0;
   virtual void on_reset() {}
@@ -50,7 +57,7 @@ class TrackingController : public Controller {
   }
 
  private:
-  Command safe_stop(ControlStatus why, const Measurement& m) const;
+  Command safe_stop(ControlStatus why, const Measurement& m);
 
   VehicleGeometry g_;
   TrackingParams params_;
@@ -59,6 +66,7 @@ class TrackingController : public Controller {
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;
   double last_time_s_ = 0.0;
+  double last_speed_command_mps_ = 0.0;
 };
 
 }  // namespace hitchpilot

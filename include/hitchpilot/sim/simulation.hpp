@@ -32,6 +32,11 @@ struct TraceRow {
   Pose2 control_point;
 };
 
+/// A run reached its end when the controller finished on the last segment
+/// with the control point standing within this distance of the path's end
+/// point. How close it came is lateral_error.final (and the trace).
+inline constexpr double kReachedEndToleranceM = 0.5;
+
 struct RunSummary {
   std::string scenario, controller, plant;
   bool reached_end = false;
