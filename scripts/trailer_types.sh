@@ -13,12 +13,11 @@ cmake --build "$build_dir" -j"$(nproc)" --target trailer_types >/dev/null
 {
   echo "# Trailer types on the dynamic plant"
   echo
-  echo "Made by \`scripts/trailer_types.sh\` on $(nproc) cores, $(date -u +%Y-%m-%d); plants \`dynamic\` and \`mujoco\` (docs/plants.md),"
+  echo "Made by \`scripts/trailer_types.sh\` on $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'), $(date -u +%Y-%m-%d); plants \`dynamic\` and \`mujoco\` (docs/plants.md),"
   echo "controller lombard2026 with its defaults, no retuning. Each shipped scenario is run with the trailer's preset"
   echo "(masses, axles, tyres), empty (payload 0) and loaded (the preset's payload). Limits as in issue 4: line"
   echo "steady state <= 0.03 m; circle steady state <= 0.02 m and <= 0.03 rad; end-pose maneuvers final <= 0.05 m and"
-  echo "<= 0.01 rad; reached the end without a jackknife. The last column is a diagnosis, not a result: the same run"
-  echo "with the controller's speed command held within the cruise speed (docs/plants.md, \"Known gap\")."
+  echo "<= 0.01 rad; reached the end without a jackknife."
   echo
   echo "## Dynamic plant"
   echo

@@ -25,21 +25,6 @@ struct Type {
   std::vector<const char*> scenarios;  // shipped files with this geometry
 };
 
-// The diagnosis column: the same plant with the controller's speed command
-// held within the cruise speed (see docs/plants.md, "Known gap").
-struct BoundedSpeed final : Plant {
-  std::unique_ptr<Plant> inner;
-  double vmax = 1.0;
-  std::string_view name() const override { return "dynamic-bounded"; }
-  void reset(const VehicleState& s, double d, double v) override { inner->reset(s, d, v); }
-  void advance(const PlantCommand& c, double dt) override {
-    inner->advance({c.steer_rad, std::clamp(c.speed_mps, -vmax, vmax)}, dt);
-  }
-  VehicleState state() const override { return inner->state(); }
-  double speed_mps() const override { return inner->speed_mps(); }
-  double steer_rad() const override { return inner->steer_rad(); }
-};
-
 enum class Judge { kSteady, kLineSteady, kEndPose };
 
 Judge judge_of(const std::string& name) {
@@ -65,8 +50,8 @@ int main(int argc, char** argv) {
       {"farm tractor + tandem trailer", "farm-trailer", 5.5, 2, 1.0, {"cusps-farm-trailer"}},
       {"semi-trailer 13.6 m, tridem", "semi-trailer", 13.6, 3, 1.31, {"semi-trailer-dock"}},
   };
-  std::printf("| trailer | L1 / L2 / M (m) | axles | load | scenario | end | lateral (m) | heading (rad) | limits | speed command bounded |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| trailer | L1 / L2 / M (m) | axles | load | scenario | end | lateral (m) | heading (rad) | limits |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   int failures = 0;
   for (const Type& t : types) {
     for (const char* name : t.scenarios) {
@@ -97,21 +82,13 @@ int main(int argc, char** argv) {
         };
         const RunResult r = run_scenario(sc);
         const RunSummary& s = r.summary;
-        double lat = 0, head = 0, blat = 0, bhead = 0;
+        double lat = 0, head = 0;
         const bool ok = judge(s, lat, head);
         if (!ok) ++failures;
-        const Path path(sc.path);
-        auto controller = make_controller(sc, path);
-        BoundedSpeed bounded;
-        bounded.inner = make_plant(sc);
-        bounded.vmax = sc.speed_mps;
-        const RunResult rb = run_closed_loop(sc, path, *controller, bounded);
-        const bool bok = judge(rb.summary, blat, bhead);
-        std::printf("| %s, %.1f m | %.2f / %.2f / %.2f | %d | %s (%.0f kg) | %s | %s | %s %.4f | %s %.4f | %s | %s: %.4f m, %.4f rad |\n",
+        std::printf("| %s, %.1f m | %.2f / %.2f / %.2f | %d | %s (%.0f kg) | %s | %s | %s %.4f | %s %.4f | %s |\n",
                     t.label, t.length_m, sc.vehicle.tractor_wheelbase_m, sc.vehicle.trailer_wheelbase_m,
                     sc.vehicle.hitch_offset_m, t.axles, loaded ? "loaded" : "empty", p.m2, name,
-                    s.end_reason.c_str(), kind, lat, kind, head, ok ? "met" : "**missed**",
-                    bok ? "met" : "**missed**", blat, bhead);
+                    s.end_reason.c_str(), kind, lat, kind, head, ok ? "met" : "**missed**");
         std::fflush(stdout);
       }
     }

@@ -404,6 +404,7 @@ bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double&
   nlp.start_z_l = guess_zl_.data();
   nlp.start_z_u = guess_zu_.data();
   nlp.start_lambda = guess_lambda_.data();
+  nlp.finalized = false;  // a solve that stops before finalize_solution leaves no result
   ++stats_.solves;
   if (!warm) ++stats_.cold_starts;
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(&nlp);

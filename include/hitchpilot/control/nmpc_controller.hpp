@@ -129,7 +129,9 @@ inline constexpr int kBlock = 6;   ///< a node's states followed by its interval
 struct ReferencePoint {
   double x_m = 0.0, y_m = 0.0;      ///< point on the path
   double tx = 1.0, ty = 0.0;        ///< unit tangent in the segment's direction of travel
-  double heading_rad = 0.0;         ///< path body heading, unwrapped near the trailer's heading
+  /// Trailer body heading to aim at: the path heading, unwrapped near the
+  /// trailer's heading (minus an off-axle point's steady-state side slip).
+  double heading_rad = 0.0;
   double curvature_per_m = 0.0;     ///< d(heading)/ds, s in the direction of travel
   double articulation_rad = 0.0;    ///< steady-state articulation for that curvature
 };
