@@ -63,9 +63,12 @@ Scenario docking() {
 std::string verdict(const RunSummary& s, bool final_pose) {
   char buf[160];
   if (s.jackknifed) return "jackknife";
-  if (!s.reached_end) return "did not reach the end (" + s.end_reason + ")";
   const double e = final_pose ? s.lateral_error.final_abs : s.lateral_error.steady_state;
-  std::snprintf(buf, sizeof buf, "%s %.1f mm, %d corr.", final_pose ? "final" : "steady", 1000.0 * e, s.corrections);
+  // A run that stopped more than kReachedEndToleranceM from the end still
+  // shows its error: that is the finding.
+  const char* where = s.reached_end ? "" : (s.end_reason == "finished_off_end" ? "stopped off the end, " : "no end, ");
+  std::snprintf(buf, sizeof buf, "%s%s %.1f mm, %d corr.", where, final_pose ? "final" : "steady", 1000.0 * e,
+                s.corrections);
   return buf;
 }
 
