@@ -21,28 +21,10 @@ namespace {
 using hitchpilot::test::read_text;
 using hitchpilot::test::TempDir;
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct CliResult {
-  int status = -1;  // exit status, or -1 when the process did not exit normally
-  std::string out, err;
-};
+using hitchpilot::test::CliResult;
 
 CliResult run_cli(const std::vector<std::string>& args, const fs::path& scratch) {
-  std::string cmd = shell_quote(HITCHPILOT_CLI);
-  for (const auto& a : args) cmd += " " + shell_quote(a);
-  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  cmd += " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
-  const int raw = std::system(cmd.c_str());
-  CliResult r;
-  r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+  return hitchpilot::test::run_program(HITCHPILOT_CLI, args, scratch);
 }
 
 // A short forward straight: a whole run takes milliseconds.

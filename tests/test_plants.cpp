@@ -322,24 +322,27 @@ struct PaperCase {
   bool steady;  // steady-state limits, else final-pose limits
 };
 
+// The paper's BeamNG figures, which issue 4 sets as the limits on these plants.
+void expect_paper_limits(const RunSummary& s, const std::string& scenario) {
+  EXPECT_TRUE(s.reached_end) << scenario << ": " << s.end_reason;
+  EXPECT_FALSE(s.jackknifed) << scenario;
+  if (scenario == "line-backward") {
+    EXPECT_LE(s.lateral_error.steady_state, 0.03) << scenario;
+  } else if (scenario == "docking") {
+    EXPECT_LE(s.lateral_error.final_abs, 0.05) << scenario;
+    EXPECT_LE(s.heading_error.final_abs, 0.01) << scenario;
+  } else {
+    EXPECT_LE(s.lateral_error.steady_state, 0.02) << scenario;
+    EXPECT_LE(s.heading_error.steady_state, 0.03) << scenario;
+  }
+}
+
 class PaperScenarioOnDynamicPlant : public ::testing::TestWithParam<PaperCase> {};
 
 TEST_P(PaperScenarioOnDynamicPlant, MeetsTheIssueLimits) {
   const PaperCase pc = GetParam();
   const Scenario sc = io::load_scenario_file(scenario_path(pc.name));
-  const RunResult r = run_scenario(sc, "", "dynamic");
-  const RunSummary& s = r.summary;
-  EXPECT_TRUE(s.reached_end) << s.end_reason;
-  EXPECT_FALSE(s.jackknifed);
-  if (pc.name == "line-backward") {
-    EXPECT_LE(s.lateral_error.steady_state, 0.03);
-  } else if (pc.steady) {
-    EXPECT_LE(s.lateral_error.steady_state, 0.02);
-    EXPECT_LE(s.heading_error.steady_state, 0.03);
-  } else {
-    EXPECT_LE(s.lateral_error.final_abs, 0.05);
-    EXPECT_LE(s.heading_error.final_abs, 0.01);
-  }
+  expect_paper_limits(run_scenario(sc, "", "dynamic").summary, pc.name);
 }
 
 INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnDynamicPlant,
@@ -356,12 +359,8 @@ INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnDynamicPlant,
 // the sharp reversing turn; the controller's speed command is ramped from its
 // own previous command, so the overspeed is braked rather than followed.
 TEST(PaperScenarioOnDynamicPlant, DockingMeetsTheIssueLimits) {
-  const Scenario sc = io::load_scenario_file(scenario_path("docking"));
-  const RunResult r = run_scenario(sc, "", "dynamic");
-  EXPECT_TRUE(r.summary.reached_end) << r.summary.end_reason;
-  EXPECT_FALSE(r.summary.jackknifed);
-  EXPECT_LE(r.summary.lateral_error.final_abs, 0.05);
-  EXPECT_LE(r.summary.heading_error.final_abs, 0.01);
+  expect_paper_limits(run_scenario(io::load_scenario_file(scenario_path("docking")), "", "dynamic").summary,
+                      "docking");
 }
 
 // --- the MuJoCo plant (kept short: MuJoCo runs ~30x real time here)
@@ -414,16 +413,7 @@ class PaperScenarioOnMujocoPlant : public ::testing::TestWithParam<PaperCase> {}
 TEST_P(PaperScenarioOnMujocoPlant, MeetsTheIssueLimits) {
   const PaperCase pc = GetParam();
   const Scenario sc = io::load_scenario_file(scenario_path(pc.name));
-  const RunResult r = run_scenario(sc, "", "mujoco");
-  const RunSummary& s = r.summary;
-  EXPECT_TRUE(s.reached_end) << s.end_reason;
-  EXPECT_FALSE(s.jackknifed);
-  if (pc.name == "line-backward") {
-    EXPECT_LE(s.lateral_error.steady_state, 0.03);
-  } else {
-    EXPECT_LE(s.lateral_error.steady_state, 0.02);
-    EXPECT_LE(s.heading_error.steady_state, 0.03);
-  }
+  expect_paper_limits(run_scenario(sc, "", "mujoco").summary, pc.name);
 }
 
 INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnMujocoPlant,
@@ -437,10 +427,6 @@ INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnMujocoPlant,
                          });
 
 TEST(PaperScenarioOnMujocoPlant, DockingMeetsTheIssueLimits) {
-  const Scenario sc = io::load_scenario_file(scenario_path("docking"));
-  const RunResult r = run_scenario(sc, "", "mujoco");
-  EXPECT_TRUE(r.summary.reached_end) << r.summary.end_reason;
-  EXPECT_FALSE(r.summary.jackknifed);
-  EXPECT_LE(r.summary.lateral_error.final_abs, 0.05);
-  EXPECT_LE(r.summary.heading_error.final_abs, 0.01);
+  expect_paper_limits(run_scenario(io::load_scenario_file(scenario_path("docking")), "", "mujoco").summary,
+                      "docking");
 }

@@ -27,59 +27,22 @@
 #include "hitchpilot/vehicle/kinematic_model.hpp"
 #include "progress.hpp"
 
+#include "test_util.hpp"
+
 namespace fs = std::filesystem;
 using hitchpilot::io::RunData;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "hitchpilot-report-XXXXXX").string();
-    if (!::mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using hitchpilot::test::read_text;
+using hitchpilot::test::TempDir;
 
 void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct CliResult {
-  int status = -1;
-  std::string out, err;
-};
+using hitchpilot::test::CliResult;
 
 CliResult run_cli(const std::vector<std::string>& args, const fs::path& scratch) {
-  std::string cmd = shell_quote(HITCHPILOT_CLI);
-  for (const auto& a : args) cmd += " " + shell_quote(a);
-  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  cmd += " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
-  const int raw = std::system(cmd.c_str());
-  CliResult r;
-  r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+  return hitchpilot::test::run_program(HITCHPILOT_CLI, args, scratch);
 }
 
 fs::path source_file(const std::string& relative) { return fs::path(HITCHPILOT_SOURCE_DIR) / relative; }

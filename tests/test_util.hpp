@@ -2,12 +2,14 @@
 // Helpers shared by the tests that touch files.
 
 #include <stdlib.h>
+#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace hitchpilot::test {
 
@@ -36,6 +38,32 @@ inline std::string read_text(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+inline std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct CliResult {
+  int status = -1;  ///< exit status, or -1 when the process did not exit normally
+  std::string out, err;
+};
+
+/// Runs the executable at `program` with `args`, capturing its output in `scratch`.
+inline CliResult run_program(const std::string& program, const std::vector<std::string>& args,
+                             const std::filesystem::path& scratch) {
+  std::string cmd = shell_quote(program);
+  for (const auto& a : args) cmd += " " + shell_quote(a);
+  const std::filesystem::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  cmd += " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
+  const int raw = std::system(cmd.c_str());
+  CliResult r;
+  r.status = raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
 }
 
 }  // namespace hitchpilot::test

@@ -9,6 +9,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "hitchpilot/io/run_output.hpp"
 #include "report_assets.hpp"
 
 namespace hitchpilot::io {
@@ -78,25 +79,8 @@ bool all_unique(const std::vector<std::string>& v) {
   return std::set<std::string>(v.begin(), v.end()).size() == v.size();
 }
 
-ojson stats(const ErrorStats& s) {
-  return ojson{{"rms", s.rms}, {"max_abs", s.max_abs}, {"final", s.final_abs}, {"steady_state", s.steady_state}};
-}
-
-ojson summary_object(const RunSummary& s) {
-  ojson j;
-  j["scenario"] = s.scenario;
-  j["controller"] = s.controller;
-  j["plant"] = s.plant;
-  j["reached_end"] = s.reached_end;
-  j["jackknifed"] = s.jackknifed;
-  j["sim_time"] = s.sim_time_s;
-  j["corrections"] = s.corrections;
-  j["lateral_error"] = stats(s.lateral_error);
-  j["heading_error"] = stats(s.heading_error);
-  j["step_time_us"] = {{"median", s.step_time_us.median}, {"p99", s.step_time_us.p99}};
-  j["end_reason"] = s.end_reason;
-  return j;
-}
+// The same object summary.json holds, so the report shows exactly its fields.
+ojson summary_object(const RunSummary& s) { return ojson::parse(summary_json(s)); }
 
 ojson run_object(const RunData& run, const std::string& label) {
   ojson j;
