@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(cmake g++ make nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
 # the NMPC baseline
 packages+=(coinor-libipopt-dev pkg-config)
+# the MuJoCo plant
 packages+=(libmujoco-dev)
 # reports and figures (added by the report work)
 packages+=(chromium gnuplot-nox fonts-dejavu-core)
