@@ -28,6 +28,16 @@ SegmentSpec circle(double R, int knots, Direction d) {
   return s;
 }
 
+// The field a Path refuses the specs by, or "accepted".
+std::string field_of(const std::vector<SegmentSpec>& specs) {
+  try {
+    Path p(specs);
+  } catch (const PathError& e) {
+    return e.field();
+  }
+  return "accepted";
+}
+
 double polyline_length(const PathSegment& seg, double s0, double s1, int n) {
   double len = 0.0;
   Vec2 prev = seg.at(s0).point;
@@ -171,14 +181,6 @@ TEST(PathSegment, ArcLengthRoundTrip) {
 }
 
 TEST(Path, RefusesUnusableKnotsNamingThem) {
-  auto field_of = [](const std::vector<SegmentSpec>& specs) {
-    try {
-      Path p(specs);
-    } catch (const PathError& e) {
-      return e.field();
-    }
-    return std::string("accepted");
-  };
   EXPECT_EQ(field_of({}), "path");
   EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 0}}}}), "path[0].knots");
   EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}}}}), "path[0].knots[2]");
@@ -192,14 +194,6 @@ TEST(Path, RefusesUnusableKnotsNamingThem) {
 }
 
 TEST(Path, RefusesKnotsThatDisagreeWithTheirDirection) {
-  auto field_of = [](const std::vector<SegmentSpec>& specs) {
-    try {
-      Path p(specs);
-    } catch (const PathError& e) {
-      return e.field();
-    }
-    return std::string("accepted");
-  };
   // Reversing with the body facing +x, the next knot must lie behind (-x).
   EXPECT_EQ(field_of({{Direction::kBackward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}}), "path[0].knots[1]");
   EXPECT_EQ(field_of({{Direction::kBackward, {{0, 0, 0, 0}, {-20, 0, 0, 0}}}}), "accepted");

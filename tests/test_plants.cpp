@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
 
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/plant/dynamic_plant.hpp"
@@ -317,11 +318,6 @@ TEST(Measurement, NoImperfectionLeavesTheKinematicLoopUnchanged) {
 
 // --- the paper's scenarios on the dynamic plant, default controller
 
-struct PaperCase {
-  std::string name;
-  bool steady;  // steady-state limits, else final-pose limits
-};
-
 // The paper's BeamNG figures, which issue 4 sets as the limits on these plants.
 void expect_paper_limits(const RunSummary& s, const std::string& scenario) {
   EXPECT_TRUE(s.reached_end) << scenario << ": " << s.end_reason;
@@ -337,31 +333,26 @@ void expect_paper_limits(const RunSummary& s, const std::string& scenario) {
   }
 }
 
-class PaperScenarioOnDynamicPlant : public ::testing::TestWithParam<PaperCase> {};
+// Every paper scenario on both plants (the docking turn is where a loaded
+// trailer pushes the tractor: the controller's speed command ramps from its
+// own previous command, so that overspeed is braked rather than followed).
+class PaperScenarioOnPlant : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
-TEST_P(PaperScenarioOnDynamicPlant, MeetsTheIssueLimits) {
-  const PaperCase pc = GetParam();
-  const Scenario sc = io::load_scenario_file(scenario_path(pc.name));
-  expect_paper_limits(run_scenario(sc, "", "dynamic").summary, pc.name);
+TEST_P(PaperScenarioOnPlant, MeetsTheIssueLimits) {
+  const auto& [plant, scenario] = GetParam();
+  expect_paper_limits(run_scenario(io::load_scenario_file(scenario_path(scenario)), "", plant).summary, scenario);
 }
 
-INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnDynamicPlant,
-                         ::testing::Values(PaperCase{"line-backward", true}, PaperCase{"circle-forward", true},
-                                           PaperCase{"circle-backward", true}),
+INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnPlant,
+                         ::testing::Combine(::testing::Values("dynamic", "mujoco"),
+                                            ::testing::Values("line-backward", "circle-forward", "circle-backward",
+                                                              "docking")),
                          [](const auto& info) {
-                           std::string n = info.param.name;
+                           std::string n = std::get<0>(info.param) + "_" + std::get<1>(info.param);
                            for (char& ch : n)
                              if (ch == '-') ch = '_';
                            return n;
                          });
-
-// Docking on the dynamic plant: the loaded trailer pushes the tractor in
-// the sharp reversing turn; the controller's speed command is ramped from its
-// own previous command, so the overspeed is braked rather than followed.
-TEST(PaperScenarioOnDynamicPlant, DockingMeetsTheIssueLimits) {
-  expect_paper_limits(run_scenario(io::load_scenario_file(scenario_path("docking")), "", "dynamic").summary,
-                      "docking");
-}
 
 // --- the MuJoCo plant (kept short: MuJoCo runs ~30x real time here)
 
@@ -408,25 +399,3 @@ TEST(MujocoPlant, DepartsFromTheKinematicModelAtSpeedWithLargeSteering) {
   EXPECT_GT(gap.trailer_m, 0.5);
 }
 
-class PaperScenarioOnMujocoPlant : public ::testing::TestWithParam<PaperCase> {};
-
-TEST_P(PaperScenarioOnMujocoPlant, MeetsTheIssueLimits) {
-  const PaperCase pc = GetParam();
-  const Scenario sc = io::load_scenario_file(scenario_path(pc.name));
-  expect_paper_limits(run_scenario(sc, "", "mujoco").summary, pc.name);
-}
-
-INSTANTIATE_TEST_SUITE_P(Paper, PaperScenarioOnMujocoPlant,
-                         ::testing::Values(PaperCase{"line-backward", true}, PaperCase{"circle-forward", true},
-                                           PaperCase{"circle-backward", true}),
-                         [](const auto& info) {
-                           std::string n = info.param.name;
-                           for (char& ch : n)
-                             if (ch == '-') ch = '_';
-                           return n;
-                         });
-
-TEST(PaperScenarioOnMujocoPlant, DockingMeetsTheIssueLimits) {
-  expect_paper_limits(run_scenario(io::load_scenario_file(scenario_path("docking")), "", "mujoco").summary,
-                      "docking");
-}
