@@ -126,7 +126,14 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"max_decel", 0.3},
                      {"creep_speed", 0.04},
                      {"stop_tolerance", 0.02},
-                     {"correction_speed_fraction", 0.5}};
+                     {"correction_speed_fraction", 0.5},
+                     {"approach_angle", 0.1},
+                     {"correction_trigger", "absolute"},
+                     {"lookahead", 5.0},
+                     {"stanley_gain", 0.7},
+                     {"stanley_trailer_gain", 0.09},
+                     {"hitch_gain", 0.4},
+                     {"max_reference_articulation", 0.45}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -155,6 +162,14 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(p.tracking.speed.cruise_mps, 1.0);
   EXPECT_DOUBLE_EQ(p.tracking.correction_speed_fraction, 0.5);
   EXPECT_DOUBLE_EQ(p.tracking.control_offset_m, -1.5);
+  EXPECT_DOUBLE_EQ(p.approach_angle_rad, 0.1);
+  EXPECT_EQ(p.correction_trigger, hitchpilot::CorrectionTrigger::kAbsolute);
+  const hitchpilot::BaselineParams& b = sc.baseline;
+  EXPECT_DOUBLE_EQ(*b.lookahead_m, 5.0);
+  EXPECT_DOUBLE_EQ(b.stanley_gain_per_s, 0.7);
+  EXPECT_DOUBLE_EQ(*b.stanley_trailer_gain_per_s, 0.09);
+  EXPECT_DOUBLE_EQ(*b.hitch_gain_per_m, 0.4);
+  EXPECT_DOUBLE_EQ(*b.max_reference_articulation_rad, 0.45);
   EXPECT_DOUBLE_EQ(sc.control_period_s, 0.05);
   EXPECT_EQ(sc.plant, "kinematic");
   EXPECT_DOUBLE_EQ(sc.kinematic.step_s, 0.001);
@@ -286,6 +301,10 @@ TEST_P(ScenarioIoInvalid, RefusedNamingTheField) {
 std::vector<InvalidCase> invalid_cases() {
   return {
       {"missing_name", [](json& j) { j.erase("name"); }, "name"},
+      {"bad_correction_trigger", [](json& j) { j["controller"] = {{"correction_trigger", "often"}}; },
+       "controller.correction_trigger"},
+      {"approach_angle_too_large", [](json& j) { j["controller"] = {{"approach_angle", 2.0}}; },
+       "controller.approach_angle"},
       {"missing_vehicle", [](json& j) { j.erase("vehicle"); }, "vehicle"},
       {"missing_max_steer", [](json& j) { j["vehicle"].erase("max_steer"); }, "vehicle.max_steer"},
       {"missing_path", [](json& j) { j.erase("path"); }, "path"},
