@@ -47,7 +47,6 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(hitchpilot_io
   src/io/scenario_json.cpp
   src/io/run_output.cpp
-  src/io/atomic_write.cpp
   src/io/comparison_output.cpp
 )
 add_library(hitchpilot::io ALIAS hitchpilot_io)

@@ -4,7 +4,7 @@
 #include <map>
 #include <set>
 
-#include "atomic_write.hpp"
+#include "hitchpilot/io/run_output.hpp"
 
 namespace hitchpilot::io {
 

@@ -9,10 +9,12 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 namespace hitchpilot::io {
@@ -193,46 +195,74 @@ std::string human_summary(const RunSummary& s) {
   return out;
 }
 
-void write_run_output(const RunResult& run, const std::string& dir) {
+namespace {
+
+// Creates `root` (and any missing parents), runs `body`, and if that throws
+// removes the folders this call created again, so a failure leaves nothing.
+template <typename Body>
+void in_output_folder(const std::string& dir, Body&& body) {
   const fs::path root(dir);
   if (dir.empty()) throw std::runtime_error("output folder: empty path");
-
-  // Remember which levels we create, to remove them again if writing fails.
   std::vector<fs::path> created;
   for (fs::path p = root; !p.empty() && !fs::exists(p); p = p.parent_path()) {
     created.push_back(p);
     if (p == p.parent_path()) break;
   }
-  auto undo_dirs = [&created]() {
-    std::error_code ec;
-    for (const fs::path& p : created) fs::remove(p, ec);  // only succeeds while empty
-  };
-
   try {
     std::error_code ec;
     fs::create_directories(root, ec);
     if (ec) throw std::runtime_error("cannot create " + root.string() + ": " + ec.message());
     if (!fs::is_directory(root)) throw std::runtime_error(root.string() + " exists and is not a folder");
+    body(root);
+  } catch (...) {
+    std::error_code ec;
+    for (const fs::path& p : created) fs::remove(p, ec);  // only succeeds while empty
+    throw;
+  }
+}
 
+// Renames every finished temporary into place; if one rename fails, the files
+// already renamed are removed, so the set appears whole or not at all.
+void commit_all(std::vector<TempFile*> files) {
+  std::size_t done = 0;
+  try {
+    for (; done < files.size(); ++done) files[done]->commit();
+  } catch (...) {
+    std::error_code ec;
+    for (std::size_t i = 0; i < done; ++i) fs::remove(files[i]->final_path(), ec);
+    throw;
+  }
+}
+
+}  // namespace
+
+void write_run_output(const RunResult& run, const std::string& dir) {
+  in_output_folder(dir, [&](const fs::path& root) {
+    // The trace is streamed: a long run is never held in memory as one string.
     TempFile trace(root / "trace.csv");
     emit_trace(run, [&trace](std::string_view s) { trace.write(s); });
     trace.finish();
     TempFile summary(root / "summary.json");
     summary.write(summary_json(run.summary));
     summary.finish();
+    // Without its summary the new trace would pass for a whole result.
+    commit_all({&trace, &summary});
+  });
+}
 
-    trace.commit();
-    try {
-      summary.commit();
-    } catch (...) {
-      // Without its summary the new trace would pass for a whole result.
-      fs::remove(trace.final_path(), ec);
-      throw;
+void write_files_atomically(const std::string& dir,
+                            const std::vector<std::pair<std::string, std::string>>& files) {
+  in_output_folder(dir, [&](const fs::path& root) {
+    std::vector<std::unique_ptr<TempFile>> temps;
+    std::vector<TempFile*> order;
+    for (const auto& [name, content] : files) {
+      temps.push_back(std::make_unique<TempFile>(root / name));
+      temps.back()->write(content);
+      temps.back()->finish();
+      order.push_back(temps.back().get());
     }
-  } catch (...) {
-    undo_dirs();
-    throw;
-  }
+    commit_all(order);
+  });
 }
 
 void write_file_atomically(const std::string& path, std::string_view data) {

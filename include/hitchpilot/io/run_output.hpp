@@ -4,6 +4,8 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "hitchpilot/sim/simulation.hpp"
 
@@ -17,6 +19,12 @@ std::string human_summary(const RunSummary& summary);
 /// complete or none is left behind (temporary files, then rename). Throws
 /// std::runtime_error naming the path on failure.
 void write_run_output(const RunResult& run, const std::string& dir);
+
+/// Creates `dir` if needed and writes every (name, content) into it so that
+/// the set appears complete or not at all (temporary files, synced, then
+/// renamed; folders this call created are removed on failure). Throws
+/// std::runtime_error naming the path.
+void write_files_atomically(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files);
 
 /// Writes `data` to `path` under a temporary name, then renames it into place,
 /// so a reader never sees a half-written file. Throws std::runtime_error
