@@ -25,6 +25,17 @@ struct StartSpec {
   double steer_rad = 0.0;        ///< Optional: initial road-wheel angle.
 };
 
+/// A sudden disturbance of the true vehicle at time t_s (a gust, a bump, a
+/// slip): the whole rig is moved sideways by lateral_push_m (positive to the
+/// left of the trailer's body heading) and turned by heading_kick_rad about
+/// the trailer axle centre, articulation unchanged. The controller sees it
+/// only through its next measurement.
+struct Disturbance {
+  double t_s = 0.0;
+  double lateral_push_m = 0.0;
+  double heading_kick_rad = 0.0;
+};
+
 struct Scenario {
   std::string name;
   VehicleGeometry vehicle;
@@ -45,6 +56,7 @@ struct Scenario {
   KinematicPlant::Settings kinematic;   ///< Kinematic plant settings.
   DynamicPlantSettings dynamic;         ///< Dynamic plant settings (docs/plants.md).
   MeasurementSettings measurement;      ///< Noise and delays; none by default.
+  std::vector<Disturbance> disturbances; ///< Applied in time order; none by default.
 };
 
 /// The state the vehicle starts in.
