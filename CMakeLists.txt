@@ -22,6 +22,7 @@ add_library(hitchpilot
   src/path/path.cpp
   src/path/path_progress.cpp
   src/lateral/lateral_law.cpp
+  src/lateral/anticipation.cpp
   src/control/prediction.cpp
   src/control/tracking_controller.cpp
   src/control/predictive_trailer_controller.cpp

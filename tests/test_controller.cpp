@@ -199,6 +199,9 @@ TEST(Controller, StatechartEntersAboveTuAndLeavesAtTl) {
   // The contract of the driving modes, read off the trace: every switch into
   // a correction had a gap above T_u, every switch back one at or below T_l.
   Scenario sc = docking_scenario();
+  // With the paper's feed-forward (no anticipation) the docking turn outruns
+  // the articulation and needs a correction, which is what is under test.
+  sc.predictive.anticipation = 0.0;
   for (CorrectionTrigger trigger : {CorrectionTrigger::kShrink, CorrectionTrigger::kAbsolute}) {
     sc.predictive.correction_trigger = trigger;
     PredictiveParams p = sc.predictive;

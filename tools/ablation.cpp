@@ -31,6 +31,8 @@ PredictiveParams defaults_of(const Scenario& sc) {
 int main(int argc, char** argv) {
   const std::vector<Variant> variants = {
       {"defaults", [](Scenario&) {}},
+      {"no anticipation (paper's feed-forward)", [](Scenario& s) { s.predictive.anticipation = 0.0; }},
+      {"anticipation at half rate", [](Scenario& s) { s.predictive.anticipation = 0.5; }},
       {"paper's gap (absolute)", [](Scenario& s) { s.predictive.correction_trigger = CorrectionTrigger::kAbsolute; }},
       {"no approach angle (Samson)", [](Scenario& s) { s.predictive.approach_angle_rad = 0.0; }},
       {"T_u = 0.8 limit", [](Scenario& s) {

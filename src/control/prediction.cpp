@@ -71,7 +71,8 @@ PredictiveSteering::PredictiveSteering(const VehicleGeometry& g, const TrailerLa
 
 PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const PathSegment& segment,
                                               const PathCursor& cursor0, double travel_sign,
-                                              double speed_mps, const Horizon& h) const {
+                                              double speed_mps, const Horizon& h,
+                                              const AnticipatedCurvature* anticipation) const {
   PredictedState x = x0;
   PathCursor cursor = cursor0;
   PredictiveResult out;
@@ -81,7 +82,7 @@ PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const Pa
     const Projection proj = segment.project_near(cp.position(), cp.heading_rad, cursor);
     cursor = proj.cursor;
     const double phi_des =
-        stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m});
+        stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m, anticipation});
     if (k == 0) out.first_phi_des_rad = phi_des;
     const double steer = minimiser_->solve(*model_, x, phi_des, speed_mps, h.step_s);
     x = model_->step(x, steer, speed_mps, h.step_s);

@@ -64,6 +64,8 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   if (!r.correction_exit_rad) r.correction_exit_rad = 0.25 * *r.correction_enter_rad;
   require(std::isfinite(*r.horizon_m) && *r.horizon_m > 0.0, "horizon_m", "must be > 0");
   require(std::isfinite(*r.law_distance_m) && *r.law_distance_m > 0.0, "law_distance_m", "must be > 0");
+  require(std::isfinite(r.anticipation) && r.anticipation >= 0.0 && r.anticipation <= 1.0, "anticipation",
+          "must be in [0, 1]");
   require(std::isfinite(r.approach_angle_rad) && r.approach_angle_rad >= 0.0 && r.approach_angle_rad < 0.5 * kPi,
           "approach_angle", "must be in [0, pi/2)");
   require(std::isfinite(*r.max_desired_articulation_rad) && *r.max_desired_articulation_rad > 0.0 &&
@@ -97,6 +99,11 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   horizon_.steps = p_.horizon_steps;
   horizon_.averaging = p_.averaging;
   horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
+  if (p_.anticipation > 0.0) {
+    anticipation_.reserve(path.segment_count());
+    for (std::size_t i = 0; i < path.segment_count(); ++i)
+      anticipation_.emplace_back(g, path.segment(i), *p_.max_desired_articulation_rad, p_.anticipation);
+  }
 }
 
 TrackingController::SteeringDecision PredictiveTrailerController::steer(const Measurement& m,
@@ -106,11 +113,12 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const double travel_sign = sign_of(seg.direction());
   const double cruise = p_.tracking.speed.cruise_mps;
   const PredictedState x{m.state, m.steer_rad};
+  const AnticipatedCurvature* ahead = anticipation_.empty() ? nullptr : &anticipation_[progress.segment_index()];
 
   SteeringDecision d;
   if (seg.direction() == Direction::kBackward) {
     const double phi_des = stage_.desired_articulation(
-        {progress.projection(), &seg, travel_sign, travel_sign * p_.tracking.control_offset_m});
+        {progress.projection(), &seg, travel_sign, travel_sign * p_.tracking.control_offset_m, ahead});
     const double gap = correction_gap(p_.correction_trigger, m.state.articulation_rad, phi_des);
     if (!correcting_ && gap > *p_.correction_enter_rad) correcting_ = true;
     else if (correcting_ && gap <= *p_.correction_exit_rad) correcting_ = false;
@@ -126,7 +134,7 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const bool standing = std::abs(m.speed_mps) < p_.tracking.stopped_speed_mps;
   const double sign = standing ? d.gear : motion_sign;
   const PredictiveResult r =
-      predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise, horizon_);
+      predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise, horizon_, ahead);
   d.steer_rad = r.steer_rad;
   d.articulation_target_rad = r.first_phi_des_rad;
   return d;

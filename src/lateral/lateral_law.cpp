@@ -12,7 +12,8 @@ RearWheelFeedbackLaw::RearWheelFeedbackLaw(double settle_distance_m, double appr
 double RearWheelFeedbackLaw::travel_curvature(const LateralInput& in) const {
   const double e = in.at_point.lateral_error_m;
   const double th = in.at_point.heading_error_rad;
-  const double kp = in.at_point.curvature_per_m;
+  const double kp =
+      in.anticipation ? in.anticipation->curvature_at(in.at_point.s_m) : in.at_point.curvature_per_m;
   // Near the centre of curvature the feed-forward term diverges: keep it bounded.
   const double denom = std::max(1.0 - kp * e, 0.2);
   const double feed_forward = kp * std::cos(th) / denom;

@@ -122,8 +122,11 @@ class PredictiveSteering {
   /// Runs the horizon from `x` along `segment`, starting the projection at
   /// `cursor` (the current projection of the control point). travel_sign is
   /// the gear whose law gives phi_des; speed_mps the signed speed simulated.
+  /// anticipation: the segment's anticipated feed-forward, or null (the
+  /// path's own curvature).
   PredictiveResult evaluate(const PredictedState& x, const PathSegment& segment, const PathCursor& cursor,
-                            double travel_sign, double speed_mps, const Horizon& horizon) const;
+                            double travel_sign, double speed_mps, const Horizon& horizon,
+                            const AnticipatedCurvature* anticipation = nullptr) const;
 
  private:
   VehicleGeometry g_;

@@ -44,6 +44,11 @@ struct PredictiveParams {
   std::optional<double> correction_enter_rad;  ///< T_u
   std::optional<double> correction_exit_rad;   ///< T_l
   CorrectionTrigger correction_trigger = CorrectionTrigger::kShrink;
+  /// Share, in [0, 1], of the full-steering articulation rate with which the
+  /// feed-forward plans the articulation ahead of curvature changes
+  /// (lateral/anticipation.hpp); 0 uses the path's curvature where it is, as
+  /// the paper does.
+  double anticipation = 1.0;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
@@ -70,6 +75,7 @@ class PredictiveTrailerController final : public TrackingController {
   std::unique_ptr<SteeringMinimiser> minimiser_;
   PredictiveSteering predictive_;
   PredictiveSteering::Horizon horizon_;
+  std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
   bool correcting_ = false;
 };
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "hitchpilot/lateral/anticipation.hpp"
 #include "hitchpilot/path/path.hpp"
 #include "hitchpilot/vehicle/geometry.hpp"
 
@@ -21,6 +22,10 @@ struct LateralInput {
   /// Distance of the control point ahead of the trailer axle in the direction
   /// of travel: > 0 when it leads (the trailer's rear, reversing), 0 at the axle.
   double control_lead_m = 0.0;
+  /// When set, the curvature feed-forward of the laws that have one comes
+  /// from this segment's anticipated profile instead of the path's curvature
+  /// at the projection (anticipation.hpp). Not owned.
+  const AnticipatedCurvature* anticipation = nullptr;
 };
 
 /// A lateral law. Implementations are stateless and allocation-free in
