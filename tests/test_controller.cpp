@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -318,4 +319,83 @@ TEST(Controller, DefaultsScaleWithTheVehicle) {
   EXPECT_LT(*small.horizon_m, *large.horizon_m);
   EXPECT_LT(*small.law_distance_m, *large.law_distance_m);
   EXPECT_LT(*small.correction_exit_rad, *small.correction_enter_rad);
+}
+
+// --- anticipation of the articulation (lateral/anticipation.hpp)
+
+TEST(Anticipation, IsThePathsOwnCurvatureWhereNoFasterChangeIsAsked) {
+  // A circle of radius 20 m: the steady articulation never changes, so there
+  // is nothing to anticipate, in either gear.
+  const VehicleGeometry g;
+  const double k = 0.05;
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    // Travel along the same arc; reversing, the body faces the other way.
+    const double body = dir == Direction::kBackward ? kPi : 0.0;
+    std::vector<Knot> knots;
+    for (int i = 0; i <= 4; ++i) {
+      const double a = 0.25 * kPi * i;
+      knots.push_back({20.0 * std::sin(a), 20.0 - 20.0 * std::cos(a), a + body, k});
+    }
+    const Path path({{dir, knots}});
+    const PathSegment& seg = path.segment(0);
+    const AnticipatedCurvature a(g, seg, 0.8, 1.0);
+    for (double s = 0.0; s <= seg.length_m(); s += 0.37)
+      EXPECT_NEAR(a.curvature_at(s), seg.at(s).curvature_per_m, 2e-3 * std::abs(k)) << "s=" << s;
+  }
+}
+
+TEST(Anticipation, BuildsTheArticulationBeforeASharpTurnWithinTheModelsRate) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  const PathSegment& seg = path.segment(0);
+  const double limit = 0.8;
+  const AnticipatedCurvature a(sc.vehicle, seg, limit, 1.0);
+  const double gear = -1.0;
+  auto need = [&](double s) {
+    return std::clamp(steady_state_articulation(sc.vehicle, gear * seg.at(s).curvature_per_m), -limit, limit);
+  };
+  // Where the turn starts (the second knot, 12 m in) the path is still
+  // straight, yet the trailer must already be articulated.
+  EXPECT_NEAR(need(12.0), 0.0, 1e-6);
+  EXPECT_GT(std::abs(a.articulation_at(12.0)), 0.2);
+  // The profile never asks for a faster change than full steering gives.
+  const double ds = 0.02;
+  double peak_need = 0.0, peak_s = 0.0;
+  for (double s = 0.0; s + ds <= seg.length_m(); s += ds) {
+    const double p0 = a.articulation_at(s), p1 = a.articulation_at(s + ds);
+    const ArticulationRates r = max_articulation_rates(sc.vehicle, p0, gear);
+    const double slope = (p1 - p0) / ds;
+    EXPECT_LE(slope, r.up_per_m * 1.05 + 1e-9) << "s=" << s;
+    EXPECT_GE(slope, -r.down_per_m * 1.05 - 1e-9) << "s=" << s;
+    if (std::abs(need(s)) > std::abs(peak_need)) peak_need = need(s), peak_s = s;
+  }
+  // It meets the need where the need is greatest, and asks for at least the
+  // need everywhere on the rising side of the turn.
+  EXPECT_NEAR(a.articulation_at(peak_s), peak_need, 0.02);
+  for (double s = 0.0; s < peak_s; s += 0.25)
+    EXPECT_GE(std::abs(a.articulation_at(s)) + 1e-3, std::abs(need(s))) << "s=" << s;  // grid interpolation
+}
+
+TEST(Anticipation, RefusesAShareOutsideZeroToOne) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  EXPECT_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, 0.0), std::invalid_argument);
+  EXPECT_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, 1.5), std::invalid_argument);
+  PredictiveParams p;
+  p.anticipation = -0.1;
+  EXPECT_THROW((void)p.resolved(sc.vehicle), std::invalid_argument);
+}
+
+TEST(Anticipation, DockingNeedsNoCorrectionAndSwingsOutLess) {
+  // The measured claim of docs/controller.md, as a limit: with anticipation
+  // the docking turn is taken without a correction and with a smaller
+  // excursion than the paper's feed-forward.
+  Scenario with = docking_scenario(), without = docking_scenario();
+  without.predictive.anticipation = 0.0;
+  const RunResult a = run_scenario(with), b = run_scenario(without);
+  ASSERT_TRUE(a.summary.reached_end);
+  ASSERT_TRUE(b.summary.reached_end);
+  EXPECT_EQ(a.summary.corrections, 0);
+  EXPECT_LT(a.summary.lateral_error.max_abs, 0.8 * b.summary.lateral_error.max_abs);
+  EXPECT_LT(a.summary.lateral_error.rms, 0.6 * b.summary.lateral_error.rms);
 }
