@@ -80,6 +80,8 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
     r.lateral_law = std::abs(r.tracking.control_offset_m) > 0.0 ? "guide-point" : "rear-wheel-feedback";
   require(make_lateral_law(r.lateral_law, 1.0) != nullptr, "lateral_law",
           "must be \"auto\", \"rear-wheel-feedback\", \"guide-point\" or \"curvature-based\"");
+  require(r.prediction_integrator == "euler" || r.prediction_integrator == "rk4", "prediction_integrator",
+          "must be \"euler\" or \"rk4\"");
   require(r.minimiser == "closed-form" || r.minimiser == "candidate-search", "minimiser",
           "must be \"closed-form\" or \"candidate-search\"");
   require(std::isfinite(r.tracking.speed.cruise_mps) && r.tracking.speed.cruise_mps > 0.0, "speed",
@@ -93,7 +95,9 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
       p_(params.resolved(g)),
       law_(make_lateral_law(p_.lateral_law, *p_.law_distance_m, p_.approach_angle_rad)),
       stage_(g, *law_, *p_.max_desired_articulation_rad),
-      model_(g, p_.rate_limited_prediction),
+      model_(g, p_.rate_limited_prediction,
+             p_.prediction_integrator == "rk4" ? KinematicPrediction::Integrator::kRk4
+                                               : KinematicPrediction::Integrator::kEuler),
       minimiser_(make_minimiser(p_.minimiser, g)),
       predictive_(g, stage_, model_, *minimiser_, ControlPointModel{p_.tracking.control_offset_m}) {
   horizon_.steps = p_.horizon_steps;

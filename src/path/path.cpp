@@ -72,16 +72,25 @@ PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
     const QuinticHermite& q = pieces_.back();
     double s = 0.0;
     s_table_.push_back(0.0);
+    auto push_speed = [&](double u) {
+      const Vec2 d = q.d1(u);
+      const double v = norm(d);
+      speed_table_.push_back(v);
+      speed_rate_table_.push_back(dot(d, q.d2(u)) / std::max(v, kMinParametricSpeed));
+    };
+    push_speed(0.0);
     for (int k = 0; k < kTable; ++k) {
       s += speed_integral(q, static_cast<double>(k) / kTable, static_cast<double>(k + 1) / kTable);
       s_table_.push_back(s);
+      push_speed(static_cast<double>(k + 1) / kTable);
     }
     // A piece much longer than its chord, or one whose parametric speed
     // nearly vanishes, loops or cusps inside: the knot curvatures do not fit
     // the knot spacing. Projection needs a regular curve, so refuse it.
     double min_speed = std::numeric_limits<double>::infinity();
     for (int k = 0; k <= 4 * kTable; ++k) min_speed = std::min(min_speed, norm(q.d1(static_cast<double>(k) / (4 * kTable))));
-    if (s > 3.0 * chord || min_speed < 0.05 * chord)
+    // Written negated so that a NaN (curvatures so large the spline overflows) is refused too.
+    if (!(s <= 3.0 * chord) || !(min_speed >= 0.05 * chord))
       throw PathError(field + ".knots[" + std::to_string(i + 1) + "]",
                       "the spline from " + pair + " loops or turns back (" + std::to_string(s) +
                           " m long for a chord of " + std::to_string(chord) +
@@ -93,8 +102,18 @@ PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
 double PathSegment::piece_arc_length(std::size_t piece, double u) const {
   u = std::isfinite(u) ? std::clamp(u, 0.0, 1.0) : 0.0;
   const int k = std::min(kTable - 1, static_cast<int>(u * kTable));
-  const double* table = &s_table_[piece * (kTable + 1)];
-  return table[k] + speed_integral(pieces_[piece], static_cast<double>(k) / kTable, u);
+  const double* s = &s_table_[piece * (kTable + 1)];
+  const double* v = &speed_table_[piece * (kTable + 1)];
+  const double* a = &speed_rate_table_[piece * (kTable + 1)];
+  constexpr double h = 1.0 / kTable;
+  const double t = (u - k * h) / h;
+  const double t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t;
+  // Quintic Hermite basis on [0, 1] (values, first and second derivatives at both ends).
+  const double h0 = 1 - 10 * t3 + 15 * t4 - 6 * t5, h1 = t - 6 * t3 + 8 * t4 - 3 * t5,
+               h2 = 0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5, h3 = 0.5 * t3 - t4 + 0.5 * t5,
+               h4 = -4 * t3 + 7 * t4 - 3 * t5, h5 = 10 * t3 - 15 * t4 + 6 * t5;
+  return h0 * s[k] + h1 * h * v[k] + h2 * h * h * a[k] + h3 * h * h * a[k + 1] + h4 * h * v[k + 1] +
+         h5 * s[k + 1];
 }
 
 double PathSegment::arc_length(const PathCursor& c) const {

@@ -62,9 +62,12 @@ Pose2 tractor_front_axle_pose(const VehicleGeometry& g, const VehicleState& s) {
 }
 
 Pose2 trailer_point_pose(const VehicleGeometry& g, const VehicleState& s, double offset_m) {
-  const Pose2 a = trailer_axle_pose(g, s);
-  return {a.x_m + offset_m * std::cos(a.heading_rad), a.y_m + offset_m * std::sin(a.heading_rad),
-          a.heading_rad};
+  // Called at every predicted step: one sine and cosine per body, not three.
+  const double th2 = s.trailer_heading();
+  const double c1 = std::cos(s.heading_rad), s1 = std::sin(s.heading_rad);
+  const double c2 = std::cos(th2), s2 = std::sin(th2);
+  const double along = offset_m - g.trailer_wheelbase_m;
+  return {s.x_m - g.hitch_offset_m * c1 + along * c2, s.y_m - g.hitch_offset_m * s1 + along * s2, th2};
 }
 
 VehicleState state_from_trailer(const VehicleGeometry& g, const Pose2& trailer, double phi) {

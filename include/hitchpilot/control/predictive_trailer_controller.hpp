@@ -33,6 +33,10 @@ struct PredictiveParams {
   std::string lateral_law = "auto";
   std::string minimiser = "closed-form";   ///< or "candidate-search"
   bool rate_limited_prediction = false;     ///< ModelUpdate with the steering rate limit
+  /// ModelUpdate's integrator: "euler" (one model evaluation per predicted
+  /// step, the step the closed-form minimiser inverts exactly) or "rk4".
+  /// Over the horizon's 5 cm steps they differ by millimetres (docs/controller.md).
+  std::string prediction_integrator = "euler";
   Averaging averaging = Averaging::kMean;   ///< how the horizon's steering becomes one command
   int horizon_steps = 10;                   ///< N
   std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel

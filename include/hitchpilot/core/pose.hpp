@@ -11,6 +11,8 @@ inline constexpr double kPi = std::numbers::pi;
 
 /// Wraps an angle to (-pi, pi].
 inline double wrap_angle(double angle_rad) {
+  // Most angles already are in range; remainder() is the costly part of a projection.
+  if (angle_rad > -kPi && angle_rad <= kPi) return angle_rad;
   double a = std::remainder(angle_rad, 2.0 * kPi);
   if (a <= -kPi) a += 2.0 * kPi;
   return a;
@@ -27,7 +29,10 @@ inline Vec2 operator*(double k, Vec2 a) { return {k * a.x, k * a.y}; }
 inline double dot(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
 /// z component of the 3-D cross product: positive when b is left of a.
 inline double cross(Vec2 a, Vec2 b) { return a.x * b.y - a.y * b.x; }
-inline double norm(Vec2 a) { return std::hypot(a.x, a.y); }
+// Not std::hypot: its overflow guard costs more than the rest of a
+// projection, and every caller works with coordinates validated to be far
+// below 1e150.
+inline double norm(Vec2 a) { return std::sqrt(a.x * a.x + a.y * a.y); }
 inline Vec2 unit(double angle_rad) { return {std::cos(angle_rad), std::sin(angle_rad)}; }
 
 /// A planar pose: position of a reference point and the heading of the body

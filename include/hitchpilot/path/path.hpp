@@ -98,9 +98,15 @@ class PathSegment {
   std::vector<Knot> knots_;
   std::vector<QuinticHermite> pieces_;
   std::vector<double> piece_start_s_;  ///< size pieces+1, last = segment length.
-  /// Per piece, arc length at u = k / kTable, k = 0..kTable.
+  /// Per piece, at u = k / kTable, k = 0..kTable: arc length (Gauss-Legendre
+  /// on each interval), parametric speed |dP/du| and its derivative. Between
+  /// two nodes the arc length is the quintic Hermite through both (error of
+  /// order h^6 times the sixth derivative of s(u), h = 1/kTable: far below a
+  /// micrometre on the pieces the constructor accepts), which costs a
+  /// fraction of a quadrature per query.
   static constexpr int kTable = 16;
   std::vector<double> s_table_;
+  std::vector<double> speed_table_, speed_rate_table_;
 };
 
 /// A whole path: segments driven in order; a change of direction between two
