@@ -11,6 +11,7 @@ endif()
 option(HITCHPILOT_BUILD_TESTS "Build the tests" ON)
 option(HITCHPILOT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(HITCHPILOT_BUILD_EXAMPLES "Build the examples" ON)
+option(HITCHPILOT_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 
@@ -21,6 +22,7 @@ add_library(hitchpilot
   src/path/quintic_hermite.cpp
   src/path/path.cpp
   src/path/path_progress.cpp
+  src/path/feasibility.cpp
   src/lateral/lateral_law.cpp
   src/lateral/anticipation.cpp
   src/control/prediction.cpp
@@ -32,6 +34,10 @@ add_library(hitchpilot
   src/metrics/metrics.cpp
   src/sim/simulation.cpp
   src/sim/comparison.cpp
+  src/sweep/sampling.cpp
+  src/sweep/random_path.cpp
+  src/sweep/run.cpp
+  src/sweep/aggregate.cpp
 )
 add_library(hitchpilot::hitchpilot ALIAS hitchpilot)
 include(cmake/nmpc.cmake)
@@ -49,6 +55,7 @@ add_library(hitchpilot_io
   src/io/scenario_json.cpp
   src/io/run_output.cpp
   src/io/comparison_output.cpp
+  src/io/sweep_io.cpp
 )
 add_library(hitchpilot::io ALIAS hitchpilot_io)
 target_include_directories(hitchpilot_io PUBLIC
@@ -60,7 +67,8 @@ set_target_properties(hitchpilot_io PROPERTIES EXPORT_NAME io)
 
 # --- the command-line tool
 find_package(CLI11 2.1 REQUIRED)
-add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp apps/cli/cmd_compare.cpp apps/cli/cmd_params.cpp)
+add_executable(hitchpilot_cli apps/cli/main.cpp apps/cli/cmd_run.cpp apps/cli/cmd_compare.cpp apps/cli/cmd_params.cpp
+  apps/cli/cmd_sweep.cpp)
 set_target_properties(hitchpilot_cli PROPERTIES OUTPUT_NAME hitchpilot)
 target_link_libraries(hitchpilot_cli PRIVATE hitchpilot hitchpilot_io CLI11::CLI11)
 target_compile_options(hitchpilot_cli PRIVATE -Wall -Wextra -Wpedantic)
@@ -93,6 +101,9 @@ if(HITCHPILOT_BUILD_BENCHMARKS)
 endif()
 if(HITCHPILOT_BUILD_EXAMPLES)
   add_subdirectory(examples/embed)
+endif()
+if(HITCHPILOT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # --- reports: HTML replay and static figures (cmake/report.cmake)

@@ -10,6 +10,9 @@ packages+=(coinor-libipopt-dev pkg-config)
 packages+=(libmujoco-dev)
 # reports and figures (added by the report work)
 packages+=(chromium gnuplot-nox fonts-dejavu-core)
+# fuzzing (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes
+# (libclang_rt.fuzzer-x86_64.a is in libclang-rt-14-dev), llvm-symbolizer for reports
+packages+=(clang libclang-rt-14-dev llvm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

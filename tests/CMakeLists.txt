@@ -21,6 +21,10 @@ hitchpilot_test(test_baselines test_baselines.cpp)
 hitchpilot_test(test_scenario_io test_scenario_io.cpp)
 hitchpilot_test(test_cli test_cli.cpp)
 add_dependencies(test_cli hitchpilot_cli)
+# Hostile input: tests/hostile/, generated giant files, path feasibility,
+# hostile measurements for every controller (maintained with the hardening work)
+hitchpilot_test(test_hostile_input test_hostile_input.cpp)
+add_dependencies(test_hostile_input hitchpilot_cli)
 
 # NMPC (maintained with the NMPC work)
 hitchpilot_test(test_nmpc test_nmpc.cpp)
@@ -48,3 +52,8 @@ set_tests_properties(BrowserReport PROPERTIES TIMEOUT 120 LABELS browser)
 
 # Plants (maintained with the plants work)
 hitchpilot_test(test_plants test_plants.cpp)
+
+# Sweeps and disturbances (maintained with the sweep work, docs/sweep.md)
+hitchpilot_test(test_sweep test_sweep.cpp)
+hitchpilot_test(test_cli_sweep test_cli_sweep.cpp)
+add_dependencies(test_cli_sweep hitchpilot_cli)

@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
     for (double h : horizons_s) {
       Scenario sc = base;
       sc.predictive.horizon_m = h * sc.speed_mps;
-      if (terminal) sc.predictive.averaging = Averaging::kTerminalArticulation;
+      sc.predictive.averaging = terminal ? Averaging::kTerminalArticulation : Averaging::kMean;
       const RunResult r = run_scenario(sc);
       std::printf(" %s |", verdict(r.summary, final_pose).c_str());
     }
@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
     for (int n : {1, 3, 5, 10, 20, 40}) {
       Scenario sc = base;
       sc.predictive.horizon_steps = n;
-      if (terminal) sc.predictive.averaging = Averaging::kTerminalArticulation;
+      sc.predictive.averaging = terminal ? Averaging::kTerminalArticulation : Averaging::kMean;
       std::printf(" %s |", verdict(run_scenario(sc).summary, final_pose).c_str());
     }
     std::printf("\n");

@@ -54,5 +54,6 @@ void add_run_commands(CLI::App& app, Action& action);  // run, validate, list
 void add_report_commands(CLI::App& app, Action& action);  // report, plot
 void add_compare_command(CLI::App& app, Action& action);
 void add_params_command(CLI::App& app, Action& action);
+void add_sweep_commands(CLI::App& app, Action& action);  // sweep, merge
 
 }  // namespace hitchpilot::cli

@@ -38,7 +38,8 @@ int params_command(const std::vector<std::string>& files) {
     std::printf("  max_desired_articulation              %.3f rad\n", *r.max_desired_articulation_rad);
     std::printf("  horizon                               %.3f m = %d steps of %.3f s at cruise\n", *r.horizon_m,
                 r.horizon_steps, *r.horizon_m / (r.horizon_steps * sc.speed_mps));
-    std::printf("  minimiser, averaging                  %s, %s%s\n", r.minimiser.c_str(), to_string(r.averaging),
+    std::printf("  minimiser, averaging                  %s, %s%s\n", r.minimiser.c_str(),
+                r.averaging ? to_string(*r.averaging) : "by gear (mean forward, terminal-articulation reversing)",
                 r.rate_limited_prediction ? ", rate-limited prediction" : "");
     std::printf("  correction_enter / exit (T_u / T_l)   %.3f / %.3f rad (%s)\n", *r.correction_enter_rad,
                 *r.correction_exit_rad, to_string(r.correction_trigger));

@@ -138,6 +138,10 @@ int validate_command(const std::vector<std::string>& files) {
       std::cout << "OK " << f << " (\"" << sc.name << "\": " << sc.path.size() << " segment"
                 << (sc.path.size() == 1 ? "" : "s") << ", controller " << sc.controller << ", plant " << sc.plant
                 << ")\n";
+      // load_scenario_file refused the errors; what is left are warnings,
+      // which do not fail validation.
+      for (const auto& w : hitchpilot::io::scenario_feasibility(sc).findings)
+        std::cout << to_string(w.severity) << ": " << f << ": " << w.field << ": " << w.message << "\n";
     } catch (const hitchpilot::io::ScenarioError& e) {
       print_error(e.what());
       status = kExitInvalidInput;
@@ -210,7 +214,11 @@ void add_run_commands(CLI::App& app, Action& action) {
       ->required()
       ->type_name("SCENARIO.json");
   validate->footer(std::string("Errors read \"error: FILE: FIELD: reason\", FIELD a JSON path such as\n"
-                               "path[1].knots[2][0]. Exit status 0 when every file is valid, 2 otherwise.\n"));
+                               "path[1].knots[2][0]. The path is checked against the vehicle: curvature it\n"
+                               "cannot hold or a cusp needing an articulation jump is an error; curvature\n"
+                               "beyond the controller's articulation limit or a leg shorter than the trailer\n"
+                               "wheelbase is a warning (\"warning: FILE: FIELD: reason\" on stdout), which\n"
+                               "does not fail. Exit status 0 when every file is valid, 2 otherwise.\n"));
 
   CLI::App* list = app.add_subcommand("list", "Print the available controller and plant names");
 

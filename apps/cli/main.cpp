@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   add_report_commands(app, action);
   add_compare_command(app, action);
   add_params_command(app, action);
+  add_sweep_commands(app, action);
 
   app.footer(std::string("Scenario format: the project's scenario-format specification plus the optional\n"
                          "fields of docs/scenario-format-extensions.md (controller, plant, control_point,\n"

@@ -55,7 +55,7 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
     // short in distance: the averaging offset grows with the horizon's length
     // relative to the trailer (docs/controller.md, horizon sweep).
     const double sweep_s = g.max_steer_rad / g.max_steer_rate_radps;
-    r.horizon_m = std::max(0.08 * L2, 0.4 * sweep_s * r.tracking.speed.cruise_mps);
+    r.horizon_m = std::max(0.08 * L2, 0.7 * sweep_s * r.tracking.speed.cruise_mps);
   }
   if (!r.law_distance_m) r.law_distance_m = std::max(0.4 * L2, g.tractor_wheelbase_m);
   if (!r.max_desired_articulation_rad)
@@ -101,7 +101,11 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
       minimiser_(make_minimiser(p_.minimiser, g)),
       predictive_(g, stage_, model_, *minimiser_, ControlPointModel{p_.tracking.control_offset_m}) {
   horizon_.steps = p_.horizon_steps;
-  horizon_.averaging = p_.averaging;
+  // Empty: the mean forward (the paper), the terminal articulation in reverse,
+  // where the mean leaves an articulation offset that grows with the horizon.
+  horizon_.averaging = p_.averaging.value_or(Averaging::kMean);
+  reverse_horizon_ = horizon_;
+  reverse_horizon_.averaging = p_.averaging.value_or(Averaging::kTerminalArticulation);
   horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   if (p_.anticipation > 0.0) {
     anticipation_.reserve(path.segment_count());
@@ -138,7 +142,8 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const bool standing = std::abs(m.speed_mps) < p_.tracking.stopped_speed_mps;
   const double sign = standing ? d.gear : motion_sign;
   const PredictiveResult r =
-      predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise, horizon_, ahead);
+      predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise,
+                           sign < 0.0 ? reverse_horizon_ : horizon_, ahead);
   d.steer_rad = r.steer_rad;
   d.articulation_target_rad = r.first_phi_des_rad;
   return d;

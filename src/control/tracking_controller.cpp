@@ -42,6 +42,8 @@ std::string TrackingParams::validate() const {
   if (!positive(stopped_speed_mps)) return "stopped_speed: must be a finite number > 0";
   if (!(correction_speed_fraction > 0.0 && correction_speed_fraction <= 1.0))
     return "correction_speed_fraction: must be in (0, 1]";
+  if (!(overshoot_tolerance_m > speed.stop_tolerance_m && overshoot_tolerance_m <= 1.0))
+    return "overshoot_tolerance: must be above stop_tolerance and at most 1 m";
   return {};
 }
 
@@ -56,6 +58,7 @@ void TrackingController::reset(const Measurement& m) {
   const Pose2 cp = control_point(m.state);
   progress_.reset(cp.position(), cp.heading_rad);
   finished_ = false;
+  reapproaching_ = false;
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
@@ -92,19 +95,21 @@ Command TrackingController::step(const Measurement& m) noexcept {
     return safe_stop(ControlStatus::kLostPath, m);
 
   const bool standing = std::abs(m.speed_mps) < params_.stopped_speed_mps;
-  if (standing && progress_.remaining_m() <= params_.speed.stop_tolerance_m) {
+  const double remaining = progress_.remaining_m();
+  if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
+  if (standing && !reapproaching_ && remaining <= params_.speed.stop_tolerance_m) {
     if (progress_.on_last_segment()) {
-      finished_ = true;
-      return safe_stop(ControlStatus::kFinished, m);
+      if (remaining >= -params_.overshoot_tolerance_m) {
+        finished_ = true;
+        return safe_stop(ControlStatus::kFinished, m);
+      }
+      reapproaching_ = true;
+    } else {
+      progress_.advance(cp.position(), cp.heading_rad);
+      // Standing at the cusp, the next gear is the new segment's.
+      last_gear_ = sign_of(progress_.segment().direction());
     }
-    progress_.advance(cp.position(), cp.heading_rad);
-    // Standing at the cusp, the next gear is the new segment's.
-    last_gear_ = sign_of(progress_.segment().direction());
   }
-
-  const double motion_sign = standing ? last_gear_ : (m.speed_mps > 0.0 ? 1.0 : -1.0);
-  const SteeringDecision d = steer(m, progress_, motion_sign);
-  if (!all_finite(d.steer_rad, d.articulation_target_rad, d.gear)) return safe_stop(ControlStatus::kNumericalFailure, m);
 
   // The speed command moves from the previous command by at most one control
   // period's worth of acceleration (the first call and any pause count as one
@@ -113,6 +118,27 @@ Command TrackingController::step(const Measurement& m) noexcept {
   // out of the command: the speed loop below brakes it instead of following it.
   const double dt = m.time_s > last_time_s_ ? std::min(m.time_s - last_time_s_, 0.1) : 0.02;
   last_time_s_ = m.time_s;
+
+  if (reapproaching_) {
+    // A few centimetres against the segment's gear at creep speed, steering
+    // held: too short a move for the articulation to change.
+    const double gear = -sign_of(progress_.segment().direction());
+    Command c;
+    c.steer_rad = last_steer_rad_;
+    c.articulation_target_rad = s.articulation_rad;
+    c.segment = progress_.segment_index();
+    c.speed_mps = ramp_speed(params_.speed, last_speed_command_mps_,
+                             remaining < 0.0 ? gear * params_.speed.creep_mps : 0.0, dt);
+    c.mode = gear > 0.0 ? DrivingMode::kForward : DrivingMode::kBackward;
+    if (c.speed_mps == 0.0 && standing) c.mode = DrivingMode::kStopped;
+    last_speed_command_mps_ = c.speed_mps;
+    last_gear_ = gear;
+    return c;
+  }
+
+  const double motion_sign = standing ? last_gear_ : (m.speed_mps > 0.0 ? 1.0 : -1.0);
+  const SteeringDecision d = steer(m, progress_, motion_sign);
+  if (!all_finite(d.steer_rad, d.articulation_target_rad, d.gear)) return safe_stop(ControlStatus::kNumericalFailure, m);
 
   Command c;
   c.steer_rad = clamp_abs(d.steer_rad, g_.max_steer_rad);

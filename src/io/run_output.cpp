@@ -164,6 +164,7 @@ std::string summary_json(const RunSummary& s) {
   j["heading_error"] = stats_json(s.heading_error);
   j["step_time_us"] = {{"median", s.step_time_us.median}, {"p99", s.step_time_us.p99}};
   j["end_reason"] = s.end_reason;
+  j["end_distance"] = s.end_distance_m;
   // Replace invalid UTF-8 in the scenario name rather than failing the run.
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
@@ -234,6 +235,18 @@ void commit_all(std::vector<TempFile*> files) {
   }
 }
 
+void write_set(const fs::path& root, const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::unique_ptr<TempFile>> temps;
+  std::vector<TempFile*> order;
+  for (const auto& [name, content] : files) {
+    temps.push_back(std::make_unique<TempFile>(root / name));
+    temps.back()->write(content);
+    temps.back()->finish();
+    order.push_back(temps.back().get());
+  }
+  commit_all(order);
+}
+
 }  // namespace
 
 void write_run_output(const RunResult& run, const std::string& dir) {
@@ -253,15 +266,24 @@ void write_run_output(const RunResult& run, const std::string& dir) {
 void write_files_atomically(const std::string& dir,
                             const std::vector<std::pair<std::string, std::string>>& files) {
   in_output_folder(dir, [&](const fs::path& root) {
-    std::vector<std::unique_ptr<TempFile>> temps;
-    std::vector<TempFile*> order;
-    for (const auto& [name, content] : files) {
-      temps.push_back(std::make_unique<TempFile>(root / name));
-      temps.back()->write(content);
-      temps.back()->finish();
-      order.push_back(temps.back().get());
+    // Sub-folders a name asks for ("worst/3.json") are made here and, like
+    // the root, removed again if the set cannot be written whole.
+    std::vector<fs::path> made;
+    try {
+      for (const auto& file : files) {
+        for (fs::path p = (root / file.first).parent_path(); p != root && !fs::exists(p); p = p.parent_path())
+          made.push_back(p);
+        std::error_code ec;
+        fs::create_directories((root / file.first).parent_path(), ec);
+        if (ec) throw std::runtime_error("cannot create " + (root / file.first).parent_path().string() + ": " +
+                                         ec.message());
+      }
+      write_set(root, files);
+    } catch (...) {
+      std::error_code ec;
+      for (const fs::path& p : made) fs::remove(p, ec);  // deepest first; only succeeds while empty
+      throw;
     }
-    commit_all(order);
   });
 }
 

@@ -140,6 +140,7 @@ RunSummary parse_summary_json(const std::string& text, const std::string& source
     if (!it->is_string()) throw RunReadError(source + ": end_reason: must be a string");
     s.end_reason = it->get<std::string>();
   }
+  if (j.contains("end_distance")) s.end_distance_m = number_field(j, "end_distance", "", source);
   return s;
 }
 

@@ -15,6 +15,7 @@
 #include <system_error>
 #include <vector>
 
+#include "hitchpilot/path/feasibility.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 
 namespace hitchpilot::io {
@@ -35,6 +36,39 @@ constexpr double kMinPlantStepS = 1e-5;
 constexpr double kMaxControlSteps = 5e6;
 constexpr std::uintmax_t kMaxFileBytes = 64u * 1024u * 1024u;
 
+// Hostile-input bounds (docs/scenario-format-extensions.md, "Limits"). Each
+// is far beyond any real scenario and small enough that the work it admits is
+// bounded: parsing, building the path and checking it stay well under a second.
+// A scenario nests 5 levels deep (path[i].knots[j][k]); 64 leaves room for
+// any future field and stops [[[[...]]]] long before memory or stack matter.
+constexpr std::size_t kMaxJsonDepth = 64;
+// Every JSON value (number, string, array, object, key) counts one. The
+// largest path (kMaxKnots knots of 5 values) fits several times over, and
+// parsing stops here, before building a document for a 10^6-knot file.
+constexpr std::size_t kMaxJsonValues = 500000;
+// Knots of the whole path: building it and the feasibility check cost about
+// 100 spline evaluations per knot. 10^4 knots at 0.1 m spacing is a 1 km path.
+constexpr std::size_t kMaxKnots = 10000;
+// A local frame: coordinates within 1000 km of the origin keep millimetre
+// resolution in a double with nine orders of magnitude to spare.
+constexpr double kMaxCoordinateM = 1e6;
+// Unwrapped headings (a circle driven several times) grow by 2 pi a lap.
+constexpr double kMaxHeadingRad = 1e3;
+// 1/m: a 1 cm radius. The feasibility check refuses far less; this bound only
+// keeps the spline's arithmetic (chord^2 * curvature) finite.
+constexpr double kMaxKnotCurvaturePerM = 100.0;
+constexpr double kMaxVehicleLengthM = 100.0;    // a road train's trailer is ~15 m
+constexpr double kMaxSteerRateRadps = 10.0;     // 573 deg/s; the paper uses 0.7
+constexpr double kMaxSpeedMps = 30.0;           // 108 km/h, beyond any maneuver
+constexpr double kMaxControllerLengthM = 1e3;   // horizon, law distance, look-ahead
+constexpr double kMaxGain = 1e3;                // 1/s or 1/m
+constexpr double kMaxAccelMps2 = 100.0;         // 10 g
+constexpr std::size_t kMaxNameBytes = 256;
+constexpr std::size_t kMaxDescriptionBytes = 65536;
+constexpr std::size_t kMaxDisturbances = 1000;
+constexpr double kMaxLateralPushM = 5.0;
+constexpr double kMaxHeadingKickRad = 0.5;
+
 std::string fmt(double v) {
   std::ostringstream s;
   s.precision(6);
@@ -42,10 +76,31 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// Bytes that must not reach a terminal as they are (control characters, and
+// anything not ASCII in text that was never checked to be UTF-8) as \xNN.
+std::string printable(std::string_view s, bool keep_utf8) {
+  std::string out;
+  for (const char c : s) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b < 0x20 || b == 0x7f || (!keep_utf8 && b >= 0x80)) {
+      constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[b >> 4];
+      out += kHex[b & 0xf];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 std::string in_quotes(std::string_view s) {
   constexpr std::size_t kMaxShown = 40;
-  if (s.size() > kMaxShown) return "\"" + std::string(s.substr(0, kMaxShown)) + "...\"";
-  return "\"" + std::string(s) + "\"";
+  // JSON strings are valid UTF-8 (the parser checks): cut at a character boundary.
+  std::size_t cut = s.size() > kMaxShown ? kMaxShown : s.size();
+  while (cut < s.size() && cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xc0) == 0x80) --cut;
+  const std::string shown = printable(s.substr(0, cut), /*keep_utf8=*/true);
+  return "\"" + shown + (cut < s.size() ? "...\"" : "\"");
 }
 
 // What a JSON value is, in words, for "must be X, got Y" messages.
@@ -100,6 +155,16 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 // Parses JSON text, refusing duplicate keys: nlohmann keeps the last one
 // silently, which would let a second "speed" override the first unnoticed.
 json parse_json(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxFileBytes)
+    throw ScenarioError(source, "file", "is " + std::to_string(text.size()) + " bytes; scenario files are limited to " +
+                                            std::to_string(kMaxFileBytes) + " bytes");
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw ScenarioError(source, "json", "the file is empty; a scenario is a JSON object {...}");
+  // nlohmann's lexer takes a NUL byte for the end of the input: whatever
+  // follows one would be ignored without a word.
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    throw ScenarioError(source, "json",
+                        "not valid JSON: a NUL byte at byte " + std::to_string(nul + 1) + "; a scenario is UTF-8 text");
   struct Frame {
     bool array = false;
     long index = -1;         // current element, arrays
@@ -120,25 +185,43 @@ json parse_json(const std::string& text, const std::string& source) {
     }
     return p;
   };
-  auto element_starts = [&stack]() {
+  std::size_t values = 0;
+  auto element_starts = [&]() {
     if (!stack.empty() && stack.back().array) ++stack.back().index;
+    // Thrown from inside the parser: it stops at once, the partial document is freed.
+    if (++values > kMaxJsonValues) {
+      const std::string field = path_of(stack.size(), false);
+      throw ScenarioError(source, field.empty() ? std::string("json") : field,
+                          "the file has more than " + std::to_string(kMaxJsonValues) +
+                              " JSON values; scenarios are limited to that (and a path to " +
+                              std::to_string(kMaxKnots) + " knots)");
+    }
+  };
+  auto nest = [&](bool array) {
+    element_starts();
+    if (stack.size() >= kMaxJsonDepth) {
+      const std::string field = path_of(stack.size(), false);
+      throw ScenarioError(source, field.empty() ? std::string("json") : field,
+                          "nested more than " + std::to_string(kMaxJsonDepth) +
+                              " arrays or objects deep; a scenario needs 5");
+    }
+    stack.push_back(Frame{array, -1, {}, {}});
   };
 
   json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
     switch (event) {
       case json::parse_event_t::object_start:
-        element_starts();
-        stack.push_back(Frame{false, -1, {}, {}});
+        nest(false);
         break;
       case json::parse_event_t::array_start:
-        element_starts();
-        stack.push_back(Frame{true, -1, {}, {}});
+        nest(true);
         break;
       case json::parse_event_t::object_end:
       case json::parse_event_t::array_end:
         if (!stack.empty()) stack.pop_back();
         break;
       case json::parse_event_t::key:
+        ++values;
         if (!stack.empty() && parsed.is_string()) {
           Frame& f = stack.back();
           f.key = parsed.get<std::string>();
@@ -164,7 +247,10 @@ json parse_json(const std::string& text, const std::string& source) {
     std::string why = e.what();
     if (const auto close = why.find("] "); why.rfind("[json.exception", 0) == 0 && close != std::string::npos)
       why = why.substr(close + 2);
-    throw ScenarioError(source, "json", "not valid JSON at byte " + std::to_string(e.byte) + ": " + why);
+    // The message quotes the bytes last read, which may be anything (binary
+    // garbage, invalid UTF-8, terminal escapes).
+    throw ScenarioError(source, "json",
+                        "not valid JSON at byte " + std::to_string(e.byte) + ": " + printable(why, false));
   } catch (const json::out_of_range&) {
     // The only range error of parsing: a number literal beyond a double
     // (e.g. 1e400). JSON has no infinity, and neither do scenarios.
@@ -172,7 +258,7 @@ json parse_json(const std::string& text, const std::string& source) {
     throw ScenarioError(source, field.empty() ? std::string("json") : field,
                         "must be a finite number (the value is out of range)");
   } catch (const json::exception& e) {
-    throw ScenarioError(source, "json", std::string("not valid JSON: ") + e.what());
+    throw ScenarioError(source, "json", "not valid JSON: " + printable(e.what(), false));
   }
   if (duplicate) throw ScenarioError(source, *duplicate, "appears twice in the same object");
   return doc;
@@ -233,21 +319,27 @@ class ScenarioParser {
     if (!doc.is_object()) fail("json", "a scenario must be a JSON object, got " + describe(doc));
     const ObjectReader top(doc, "", source_,
                            {"name", "description", "vehicle", "path", "start", "speed", "duration",
-                            "controller", "control_point", "control_period", "plant", "measurement"});
+                            "controller", "control_point", "control_period", "plant", "measurement",
+                            "disturbances"});
     Scenario sc;
 
     // Required fields, in the order the spec lists them.
     sc.name = string(top.required("name"), "name");
+    if (sc.name.size() > kMaxNameBytes)
+      fail("name", "is " + std::to_string(sc.name.size()) + " bytes long; at most " + std::to_string(kMaxNameBytes));
     sc.vehicle = vehicle(top.required("vehicle"));
     sc.path = path(top.required("path"));
     const json& start_json = top.required("start");
     sc.speed_mps = positive(top.required("speed"), "speed", "m/s");
+    if (sc.speed_mps > kMaxSpeedMps)
+      fail("speed", "must be at most " + fmt(kMaxSpeedMps) + " m/s, got " + fmt(sc.speed_mps));
     sc.duration_s = positive(top.required("duration"), "duration", "s");
     if (sc.duration_s > kMaxDurationS)
       fail("duration", "must be at most " + fmt(kMaxDurationS) + " s, got " + fmt(sc.duration_s));
     sc.start = start(start_json, sc.vehicle);
 
-    if (const json* d = top.optional("description")) string(*d, "description");
+    if (const json* d = top.optional("description"); d && string(*d, "description").size() > kMaxDescriptionBytes)
+      fail("description", "is longer than " + std::to_string(kMaxDescriptionBytes) + " bytes");
 
     if (const json* cp = top.optional("control_period")) {
       sc.control_period_s = number(*cp, "control_period");
@@ -273,11 +365,18 @@ class ScenarioParser {
       limits.creep_mps = sc.speed_mps;
     }
 
-    if (const json* cp = top.optional("control_point"))
+    if (const json* cp = top.optional("control_point")) {
+      // On the trailer: from one trailer wheelbase behind the axle to the hitch.
+      const double L2 = sc.vehicle.trailer_wheelbase_m;
       sc.predictive.tracking.control_offset_m = number(*cp, "control_point");
+      if (std::abs(sc.predictive.tracking.control_offset_m) > L2)
+        fail("control_point", "must be within +-vehicle.trailer_wheelbase (" + fmt(L2) + " m) of the trailer axle, got " +
+                                  fmt(sc.predictive.tracking.control_offset_m));
+    }
 
     if (const json* p = top.optional("plant")) plant(*p, sc);
     if (const json* m = top.optional("measurement")) measurement(*m, sc);
+    if (const json* d = top.optional("disturbances")) sc.disturbances = disturbances(*d, sc.duration_s);
 
     check_buildable(sc);
     return sc;
@@ -308,6 +407,21 @@ class ScenarioParser {
     return v;
   }
 
+  // A number in [lo, hi] (both finite): the message states the range and the unit.
+  double number_in(const json& j, const std::string& field, double lo, double hi, const char* unit) const {
+    const double v = number(j, field);
+    if (!(v >= lo && v <= hi))
+      fail(field, "must be in [" + fmt(lo) + ", " + fmt(hi) + "] " + unit + ", got " + fmt(v));
+    return v;
+  }
+
+  // A number > 0 and at most hi.
+  double positive_max(const json& j, const std::string& field, double hi, const char* unit) const {
+    const double v = positive(j, field, unit);
+    if (v > hi) fail(field, "must be at most " + fmt(hi) + " " + unit + ", got " + fmt(v));
+    return v;
+  }
+
   bool boolean(const json& j, const std::string& field) const {
     if (!j.is_boolean()) fail(field, "must be true or false, got " + describe(j));
     return j.get<bool>();
@@ -328,9 +442,17 @@ class ScenarioParser {
     VehicleGeometry g;
     g.tractor_wheelbase_m = number(r.required("tractor_wheelbase"), "vehicle.tractor_wheelbase");
     g.trailer_wheelbase_m = number(r.required("trailer_wheelbase"), "vehicle.trailer_wheelbase");
+    // Sign checks are the geometry's (validate() below); only the upper bounds are the file's.
+    for (const auto& [key, v] : {std::pair{"tractor_wheelbase", g.tractor_wheelbase_m},
+                                 std::pair{"trailer_wheelbase", g.trailer_wheelbase_m}})
+      if (v > kMaxVehicleLengthM)
+        fail(std::string("vehicle.") + key, "must be at most " + fmt(kMaxVehicleLengthM) + " m, got " + fmt(v));
     g.hitch_offset_m = number(r.required("hitch_offset"), "vehicle.hitch_offset");
     g.max_steer_rad = number(r.required("max_steer"), "vehicle.max_steer");
     g.max_steer_rate_radps = number(r.required("max_steer_rate"), "vehicle.max_steer_rate");
+    if (g.max_steer_rate_radps > kMaxSteerRateRadps)
+      fail("vehicle.max_steer_rate",
+           "must be at most " + fmt(kMaxSteerRateRadps) + " rad/s, got " + fmt(g.max_steer_rate_radps));
     if (const json* a = r.optional("max_articulation"))
       g.max_articulation_rad = number(*a, "vehicle.max_articulation");
     // The geometry owns its invariants; only the field name needs a prefix.
@@ -346,7 +468,7 @@ class ScenarioParser {
     if (!j.is_array()) fail("path", "must be an array of segments, got " + describe(j));
     if (j.empty()) fail("path", "needs at least one segment");
     std::vector<SegmentSpec> specs;
-    specs.reserve(j.size());
+    std::size_t total_knots = 0;
     for (std::size_t i = 0; i < j.size(); ++i) {
       const std::string field = "path[" + std::to_string(i) + "]";
       const ObjectReader r(j[i], field, source_, {"direction", "knots"});
@@ -361,6 +483,12 @@ class ScenarioParser {
       if (!knots.is_array()) fail(kfield, "must be an array of knots, got " + describe(knots));
       if (knots.size() < 2)
         fail(kfield, "a segment needs at least two knots, got " + std::to_string(knots.size()));
+      total_knots += knots.size();
+      if (total_knots > kMaxKnots)
+        fail(kfield, "the path has more than " + std::to_string(kMaxKnots) +
+                         " knots in all (up to this segment: " + std::to_string(total_knots) +
+                         "); thin it out or split the maneuver into several scenarios");
+      spec.knots.reserve(knots.size());
       for (std::size_t k = 0; k < knots.size(); ++k) spec.knots.push_back(knot(knots[k], kfield, k));
       specs.push_back(std::move(spec));
     }
@@ -371,12 +499,14 @@ class ScenarioParser {
     const std::string field = kfield + "[" + std::to_string(k) + "]";
     if (!j.is_array() || (j.size() != 3 && j.size() != 4))
       fail(field, "must be [x, y, heading] or [x, y, heading, curvature], got " + describe(j));
-    auto at = [&](std::size_t i) { return number(j[i], field + "[" + std::to_string(i) + "]"); };
+    auto at = [&](std::size_t i, double bound, const char* unit) {
+      return number_in(j[i], field + "[" + std::to_string(i) + "]", -bound, bound, unit);
+    };
     Knot knot;
-    knot.x_m = at(0);
-    knot.y_m = at(1);
-    knot.heading_rad = at(2);
-    knot.curvature_per_m = j.size() == 4 ? at(3) : 0.0;
+    knot.x_m = at(0, kMaxCoordinateM, "m");
+    knot.y_m = at(1, kMaxCoordinateM, "m");
+    knot.heading_rad = at(2, kMaxHeadingRad, "rad");
+    knot.curvature_per_m = j.size() == 4 ? at(3, kMaxKnotCurvaturePerM, "1/m") : 0.0;
     return knot;
   }
 
@@ -393,9 +523,9 @@ class ScenarioParser {
     const std::string pfield = trailer ? "start.trailer" : "start.tractor";
     const json& pose = r.required(trailer ? "trailer" : "tractor");
     if (!pose.is_array() || pose.size() != 3) fail(pfield, "must be [x, y, heading], got " + describe(pose));
-    s.pose.x_m = number(pose[0], pfield + "[0]");
-    s.pose.y_m = number(pose[1], pfield + "[1]");
-    s.pose.heading_rad = number(pose[2], pfield + "[2]");
+    s.pose.x_m = number_in(pose[0], pfield + "[0]", -kMaxCoordinateM, kMaxCoordinateM, "m");
+    s.pose.y_m = number_in(pose[1], pfield + "[1]", -kMaxCoordinateM, kMaxCoordinateM, "m");
+    s.pose.heading_rad = number_in(pose[2], pfield + "[2]", -kMaxHeadingRad, kMaxHeadingRad, "rad");
 
     s.articulation_rad = number(r.required("articulation"), "start.articulation");
     // Beyond pi the same configuration has two names; refuse rather than guess.
@@ -445,8 +575,16 @@ class ScenarioParser {
       else fail("controller.averaging", "must be \"mean\" or \"terminal-articulation\", got " + in_quotes(a));
     }
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");
-    if (const json* v = r.optional("horizon")) p.horizon_m = number(*v, "controller.horizon");
-    if (const json* v = r.optional("law_distance")) p.law_distance_m = number(*v, "controller.law_distance");
+    // Lower bounds and signs are resolved()'s; the file only caps the sizes.
+    auto capped = [&](const json& v, const std::string& field, double hi, const char* unit) {
+      const double x = number(v, field);
+      if (x > hi) fail(field, "must be at most " + fmt(hi) + " " + unit + ", got " + fmt(x));
+      return x;
+    };
+    if (const json* v = r.optional("horizon"))
+      p.horizon_m = capped(*v, "controller.horizon", kMaxControllerLengthM, "m");
+    if (const json* v = r.optional("law_distance"))
+      p.law_distance_m = capped(*v, "controller.law_distance", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("approach_angle"))
       p.approach_angle_rad = number(*v, "controller.approach_angle");
     if (const json* v = r.optional("correction_trigger")) {
@@ -465,15 +603,15 @@ class ScenarioParser {
     // The tracking and speed-profile fields are not checked by resolved().
     SpeedLimits& limits = p.tracking.speed;
     if (const json* v = r.optional("max_accel"))
-      limits.max_accel_mps2 = positive(*v, "controller.max_accel", "m/s^2");
+      limits.max_accel_mps2 = positive_max(*v, "controller.max_accel", kMaxAccelMps2, "m/s^2");
     if (const json* v = r.optional("max_decel"))
-      limits.max_decel_mps2 = positive(*v, "controller.max_decel", "m/s^2");
+      limits.max_decel_mps2 = positive_max(*v, "controller.max_decel", kMaxAccelMps2, "m/s^2");
     if (const json* v = r.optional("creep_speed")) {
       limits.creep_mps = positive(*v, "controller.creep_speed", "m/s");
       creep_given = true;
     }
     if (const json* v = r.optional("stop_tolerance"))
-      limits.stop_tolerance_m = positive(*v, "controller.stop_tolerance", "m");
+      limits.stop_tolerance_m = positive_max(*v, "controller.stop_tolerance", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("correction_speed_fraction")) {
       const double f = number(*v, "controller.correction_speed_fraction");
       if (!(f > 0.0 && f <= 1.0))
@@ -484,11 +622,14 @@ class ScenarioParser {
     // The peers' parameters (docs/scenario-format-extensions.md); their
     // ranges are checked by make_baseline_controller() in check_buildable().
     BaselineParams& b = sc.baseline;
-    if (const json* v = r.optional("lookahead")) b.lookahead_m = number(*v, "controller.lookahead");
-    if (const json* v = r.optional("stanley_gain")) b.stanley_gain_per_s = number(*v, "controller.stanley_gain");
+    if (const json* v = r.optional("lookahead"))
+      b.lookahead_m = capped(*v, "controller.lookahead", kMaxControllerLengthM, "m");
+    if (const json* v = r.optional("stanley_gain"))
+      b.stanley_gain_per_s = capped(*v, "controller.stanley_gain", kMaxGain, "1/s");
     if (const json* v = r.optional("stanley_trailer_gain"))
-      b.stanley_trailer_gain_per_s = number(*v, "controller.stanley_trailer_gain");
-    if (const json* v = r.optional("hitch_gain")) b.hitch_gain_per_m = number(*v, "controller.hitch_gain");
+      b.stanley_trailer_gain_per_s = capped(*v, "controller.stanley_trailer_gain", kMaxGain, "1/s");
+    if (const json* v = r.optional("hitch_gain"))
+      b.hitch_gain_per_m = capped(*v, "controller.hitch_gain", kMaxGain, "1/m");
     if (const json* v = r.optional("max_reference_articulation"))
       b.max_reference_articulation_rad = number(*v, "controller.max_reference_articulation");
   }
@@ -521,7 +662,7 @@ class ScenarioParser {
       sc.dynamic.step_s = step;
     }
     if (const json* v = r.optional("max_accel")) {
-      sc.kinematic.max_accel_mps2 = positive(*v, "plant.max_accel", "m/s^2");
+      sc.kinematic.max_accel_mps2 = positive_max(*v, "plant.max_accel", kMaxAccelMps2, "m/s^2");
       sc.dynamic.max_accel_mps2 = sc.kinematic.max_accel_mps2;
     }
     // The dynamic plant's parameters (docs/plants.md); ranges that depend on
@@ -538,31 +679,35 @@ class ScenarioParser {
       if (n < 1 || n > 3) fail("plant.trailer_axles", "must be 1, 2 or 3, got " + std::to_string(n));
       d.trailer_axles = n;
     }
-    auto nonneg = [&](const char* key, const char* unit, std::optional<double>& out) {
+    // Upper bounds: far beyond any road vehicle, so the dynamic plant's
+    // arithmetic stays in a sane range (its stiff tyres set its step).
+    auto nonneg = [&](const char* key, const char* unit, double max, std::optional<double>& out) {
       if (const json* v = r.optional(key)) {
         const std::string field = std::string("plant.") + key;
         const double x = number(*v, field);
         if (!(x >= 0.0)) fail(field, std::string("must be a number >= 0 (") + unit + "), got " + fmt(x));
+        if (x > max) fail(field, "must be at most " + fmt(max) + " " + unit + ", got " + fmt(x));
         out = x;
       }
     };
-    auto pos = [&](const char* key, const char* unit, std::optional<double>& out) {
-      if (const json* v = r.optional(key)) out = positive(*v, std::string("plant.") + key, unit);
+    auto pos = [&](const char* key, const char* unit, double max, std::optional<double>& out) {
+      if (const json* v = r.optional(key)) out = positive_max(*v, std::string("plant.") + key, max, unit);
     };
-    nonneg("axle_spread", "m", d.axle_spread_m);
-    pos("tractor_mass", "kg", d.tractor_mass_kg);
-    pos("tractor_inertia", "kg m^2", d.tractor_inertia_kgm2);
-    nonneg("tractor_cg", "m", d.tractor_cg_m);
-    pos("trailer_mass", "kg", d.trailer_mass_kg);
-    pos("trailer_inertia", "kg m^2", d.trailer_inertia_kgm2);
-    nonneg("trailer_cg", "m", d.trailer_cg_m);
-    nonneg("payload_mass", "kg", d.payload_mass_kg);
-    nonneg("payload_cg", "m", d.payload_cg_m);
-    pos("friction", "1", d.friction);
-    pos("cornering_coefficient", "1/rad", d.cornering_coefficient);
-    nonneg("steer_lag", "s", d.steer_lag_s);
-    pos("pedal_limit", "g", d.pedal_limit_g);
-    nonneg("rolling_resistance", "1", d.rolling_resistance);
+    constexpr double kMaxMassKg = 1e6, kMaxInertiaKgm2 = 1e9;
+    nonneg("axle_spread", "m", kMaxVehicleLengthM, d.axle_spread_m);
+    pos("tractor_mass", "kg", kMaxMassKg, d.tractor_mass_kg);
+    pos("tractor_inertia", "kg m^2", kMaxInertiaKgm2, d.tractor_inertia_kgm2);
+    nonneg("tractor_cg", "m", kMaxVehicleLengthM, d.tractor_cg_m);
+    pos("trailer_mass", "kg", kMaxMassKg, d.trailer_mass_kg);
+    pos("trailer_inertia", "kg m^2", kMaxInertiaKgm2, d.trailer_inertia_kgm2);
+    nonneg("trailer_cg", "m", kMaxVehicleLengthM, d.trailer_cg_m);
+    nonneg("payload_mass", "kg", kMaxMassKg, d.payload_mass_kg);
+    nonneg("payload_cg", "m", kMaxVehicleLengthM, d.payload_cg_m);
+    pos("friction", "1", 10.0, d.friction);
+    pos("cornering_coefficient", "1/rad", 100.0, d.cornering_coefficient);
+    nonneg("steer_lag", "s", 10.0, d.steer_lag_s);
+    pos("pedal_limit", "g", 10.0, d.pedal_limit_g);
+    nonneg("rolling_resistance", "1", 1.0, d.rolling_resistance);
     try {
       (void)resolve_dynamic_params(sc.vehicle, d);
     } catch (const std::invalid_argument& e) {
@@ -597,6 +742,31 @@ class ScenarioParser {
         fail("measurement.seed", "must be an integer in [0, 2^53], got " + fmt(x));
       m.seed = static_cast<std::uint64_t>(x);
     }
+  }
+
+  // Sudden pushes of the true vehicle (scenario.hpp Disturbance): applied in
+  // time order, so they are sorted by t; the file may list them in any order.
+  std::vector<Disturbance> disturbances(const json& j, double duration_s) const {
+    if (!j.is_array()) fail("disturbances", "must be an array of {\"t\", \"lateral_push\", \"heading_kick\"}, got " + describe(j));
+    if (j.size() > kMaxDisturbances)
+      fail("disturbances", "has " + std::to_string(j.size()) + " entries; at most " + std::to_string(kMaxDisturbances));
+    std::vector<Disturbance> out;
+    out.reserve(j.size());
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      const std::string field = "disturbances[" + std::to_string(i) + "]";
+      const ObjectReader r(j[i], field, source_, {"t", "lateral_push", "heading_kick"});
+      Disturbance d;
+      d.t_s = number_in(r.required("t"), field + ".t", 0.0, duration_s, "s (0 to duration)");
+      if (const json* v = r.optional("lateral_push"))
+        d.lateral_push_m = number_in(*v, field + ".lateral_push", -kMaxLateralPushM, kMaxLateralPushM, "m");
+      if (const json* v = r.optional("heading_kick"))
+        d.heading_kick_rad = number_in(*v, field + ".heading_kick", -kMaxHeadingKickRad, kMaxHeadingKickRad, "rad");
+      if (d.lateral_push_m == 0.0 && d.heading_kick_rad == 0.0)
+        fail(field, "does nothing: give a non-zero \"lateral_push\" (m) or \"heading_kick\" (rad)");
+      out.push_back(d);
+    }
+    std::stable_sort(out.begin(), out.end(), [](const Disturbance& a, const Disturbance& b) { return a.t_s < b.t_s; });
+    return out;
   }
 
   // The scenario's name for a PredictiveParams member that resolved() reports.
@@ -649,6 +819,12 @@ class ScenarioParser {
       const auto [member, reason] = split_reason(e.what());
       fail("plant", member == "plant" ? reason : std::string(e.what()));
     }
+    // A path the vehicle cannot follow is refused like any invalid field, so
+    // every embedder that parses gets the check; warnings are left to
+    // scenario_feasibility() (hitchpilot validate prints them).
+    const FeasibilityReport report =
+        check_feasibility(*built, sc.vehicle, feasibility_options(sc.vehicle, sc.predictive));
+    if (const FeasibilityFinding* e = report.first_error()) fail(e->field, e->message);
   }
 
   const std::string& source_;
@@ -659,6 +835,10 @@ class ScenarioParser {
 Scenario parse_scenario(const std::string& json_text, const std::string& source) {
   const json doc = parse_json(json_text, source);
   return ScenarioParser(source).parse(doc);
+}
+
+FeasibilityReport scenario_feasibility(const Scenario& sc) {
+  return check_feasibility(Path(sc.path), sc.vehicle, feasibility_options(sc.vehicle, sc.predictive));
 }
 
 Scenario load_scenario_file(const std::string& path) {

@@ -34,7 +34,8 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   // metre of travel; per metre of the trailer's forward motion it carries the gear's sign.
   std::vector<double> need(n), up(n), down(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const double k = segment.at(static_cast<double>(i) * step_m_).curvature_per_m;
+    // Clamped: i * step can round past the end, where at() continues straight.
+    const double k = segment.at(std::min(static_cast<double>(i) * step_m_, length)).curvature_per_m;
     need[i] = std::clamp(steady_state_articulation(g, gear * k), -limit_rad, limit_rad);
   }
   // Backward passes: the lowest articulation from which a rise at the

@@ -171,6 +171,23 @@ void DynamicPlant::reset(const VehicleState& s, double steer_rad, double speed) 
   std::fill(slips_.begin(), slips_.end(), 0.0);
 }
 
+void DynamicPlant::disturb(double lateral_push_m, double heading_kick_rad) {
+  const VehicleState moved = disturbed_state(g_, state(), lateral_push_m, heading_kick_rad);
+  // The hitch velocity turns with the bodies, so the tyres see the same slip
+  // after the kick as before it; yaw rates do not depend on the heading.
+  const Vec2 e1 = unit(q_.p1), n1 = normal(q_.p1);
+  const Vec2 dh{q_.dhx, q_.dhy};
+  const double u = dot(dh, e1), w = dot(dh, n1);
+  const double M = g_.hitch_offset_m;
+  q_.p1 = moved.heading_rad;
+  q_.p2 = moved.heading_rad - moved.articulation_rad;
+  const Vec2 e1_new = unit(q_.p1), n1_new = normal(q_.p1);
+  q_.hx = moved.x_m - M * e1_new.x;
+  q_.hy = moved.y_m - M * e1_new.y;
+  q_.dhx = u * e1_new.x + w * n1_new.x;
+  q_.dhy = u * e1_new.y + w * n1_new.y;
+}
+
 VehicleState DynamicPlant::state() const {
   const double M = g_.hitch_offset_m;
   return {q_.hx + M * std::cos(q_.p1), q_.hy + M * std::sin(q_.p1), q_.p1, q_.p1 - q_.p2};

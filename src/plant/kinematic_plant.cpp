@@ -34,4 +34,17 @@ void KinematicPlant::advance(const PlantCommand& cmd, double dt_s) {
   }
 }
 
+VehicleState disturbed_state(const VehicleGeometry& g, const VehicleState& s, double lateral_push_m,
+                             double heading_kick_rad) {
+  const Pose2 axle = trailer_axle_pose(g, s);
+  const Vec2 left{-std::sin(axle.heading_rad), std::cos(axle.heading_rad)};
+  const Vec2 moved = axle.position() + lateral_push_m * left;
+  // Rebuilding from the trailer axle makes it the centre of the turn.
+  return state_from_trailer(g, {moved.x, moved.y, axle.heading_rad + heading_kick_rad}, s.articulation_rad);
+}
+
+void KinematicPlant::disturb(double lateral_push_m, double heading_kick_rad) {
+  state_ = disturbed_state(g_, state_, lateral_push_m, heading_kick_rad);
+}
+
 }  // namespace hitchpilot

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -106,7 +107,15 @@ MujocoPlant::MujocoPlant(const VehicleGeometry& g, const DynamicPlantSettings& s
   const int idx = mj_findFileVFS(vfs.get(), file);
   std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
   char error[1000] = "";
-  m_ = mj_loadXML(file, vfs.get(), error, sizeof error);
+  {
+    // MuJoCo's XML loader keeps the last parsed model in a process-wide
+    // global (for mj_saveLastXML); plants built on several threads at once
+    // (a sweep) must not load concurrently. Stepping needs no lock: each
+    // plant has its own mjModel and mjData.
+    static std::mutex load_mutex;
+    const std::lock_guard<std::mutex> lock(load_mutex);
+    m_ = mj_loadXML(file, vfs.get(), error, sizeof error);
+  }
   mj_deleteVFS(vfs.get());
   if (!m_) throw std::runtime_error(std::string("mujoco: ") + error);
   d_ = mj_makeData(m_);
@@ -167,6 +176,33 @@ void MujocoPlant::reset(const VehicleState& s, double steer_rad, double speed) {
   integ_ = 0.0;
   state_ = s;
   speed_ = speed;
+}
+
+void MujocoPlant::disturb(double lateral_push_m, double heading_kick_rad) {
+  const VehicleState moved = disturbed_state(g_, state_, lateral_push_m, heading_kick_rad);
+  // Only the free joint changes: the hitch hinge keeps the articulation and
+  // the wheels, steering knuckles and trailer follow as children. Height,
+  // roll and pitch are kept, so the suspension stays where it was.
+  mjtNum* q = d_->qpos + qadr_free_;
+  q[0] = moved.x_m;
+  q[1] = moved.y_m;
+  const mjtNum turn[4] = {std::cos(0.5 * heading_kick_rad), 0.0, 0.0, std::sin(0.5 * heading_kick_rad)};
+  mjtNum turned[4];
+  mju_mulQuat(turned, turn, q + 3);
+  mju_normalize4(turned);
+  for (int i = 0; i < 4; ++i) q[3 + i] = turned[i];
+  // The free joint's linear velocity is in the world frame: it turns with the
+  // body. Its angular velocity is in the body frame and stays as it is.
+  mjtNum* v = d_->qvel + dadr_free_;
+  const double c = std::cos(heading_kick_rad), s = std::sin(heading_kick_rad);
+  const double vx = v[0], vy = v[1];
+  v[0] = c * vx - s * vy;
+  v[1] = s * vx + c * vy;
+  mj_forward(m_, d_);
+  // read_back() unwraps the headings near the previous ones: start from the
+  // disturbed state, not the one before the kick.
+  state_ = moved;
+  read_back();
 }
 
 void MujocoPlant::read_back() {

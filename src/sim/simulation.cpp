@@ -1,5 +1,6 @@
 #include "hitchpilot/sim/simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -89,11 +90,19 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   std::vector<double> ts, lat, head;
   ts.reserve(out.trace.capacity()), lat.reserve(out.trace.capacity()), head.reserve(out.trace.capacity());
 
+  // Stable: two disturbances at one instant apply in the scenario's order.
+  std::vector<Disturbance> disturbances = sc.disturbances;
+  std::stable_sort(disturbances.begin(), disturbances.end(),
+                   [](const Disturbance& a, const Disturbance& b) { return a.t_s < b.t_s; });
+  std::size_t next_disturbance = 0;
+
   const double max_art = sc.vehicle.max_articulation();
   DrivingMode previous_mode = DrivingMode::kStopped;
   sum.end_reason = "duration";
   for (long k = 0; k <= steps; ++k) {
     const double t = static_cast<double>(k) * period;
+    for (; next_disturbance < disturbances.size() && disturbances[next_disturbance].t_s <= t; ++next_disturbance)
+      plant.disturb(disturbances[next_disturbance].lateral_push_m, disturbances[next_disturbance].heading_kick_rad);
     const Measurement m = measure(t);
     const Measurement true_m = imperfect ? truth(t) : m;
     const auto t0 = std::chrono::steady_clock::now();
@@ -152,6 +161,10 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
     if (progress && k % 500 == 0) progress(t, sc.duration_s);
     const PlantCommand pc{cmd.steer_rad, cmd.speed_mps};
     plant.advance(imperfect ? actuation.push(pc) : pc, period);
+  }
+  if (!out.trace.empty()) {
+    const Knot& end = sc.path.back().knots.back();
+    sum.end_distance_m = norm(out.trace.back().control_point.position() - Vec2{end.x_m, end.y_m});
   }
   sum.lateral_error = error_stats(ts, lat);
   sum.heading_error = error_stats(ts, head);

@@ -37,7 +37,9 @@ struct PredictiveParams {
   /// step, the step the closed-form minimiser inverts exactly) or "rk4".
   /// Over the horizon's 5 cm steps they differ by millimetres (docs/controller.md).
   std::string prediction_integrator = "euler";
-  Averaging averaging = Averaging::kMean;   ///< how the horizon's steering becomes one command
+  /// How the horizon's steering becomes one command; empty: by gear, the
+  /// mean forward and the terminal articulation reversing (docs/controller.md).
+  std::optional<Averaging> averaging;
   int horizon_steps = 10;                   ///< N
   std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel
   std::optional<double> law_distance_m;     ///< the lateral law's distance scale
@@ -78,7 +80,8 @@ class PredictiveTrailerController final : public TrackingController {
   KinematicPrediction model_;
   std::unique_ptr<SteeringMinimiser> minimiser_;
   PredictiveSteering predictive_;
-  PredictiveSteering::Horizon horizon_;
+  PredictiveSteering::Horizon horizon_;          ///< used moving forward
+  PredictiveSteering::Horizon reverse_horizon_;  ///< used moving backward
   std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
   bool correcting_ = false;
 };

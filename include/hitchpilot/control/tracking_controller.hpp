@@ -22,6 +22,12 @@ struct TrackingParams {
   double stopped_speed_mps = 1e-3;
   /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
   double correction_speed_fraction = 1.0;
+  /// Standing past the end of the path by more than this, the vehicle creeps
+  /// back to it instead of finishing. Sensor and actuator delays make every
+  /// stop planned from measurements late by about speed x delay (12 cm at
+  /// 1.2 m/s and 0.1 s); a dock cannot accept that. Must exceed the distance
+  /// a creep-speed stop overshoots by (creep x delay), or it hunts.
+  double overshoot_tolerance_m = 0.03;
 
   /// Empty when usable, else "field: reason" for the first bad field.
   std::string validate() const;
@@ -63,6 +69,7 @@ class TrackingController : public Controller {
   TrackingParams params_;
   PathProgress progress_;
   bool finished_ = false;
+  bool reapproaching_ = false;  ///< creeping back to the end after overshooting it
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;
   double last_time_s_ = 0.0;

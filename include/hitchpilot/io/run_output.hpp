@@ -22,8 +22,9 @@ void write_run_output(const RunResult& run, const std::string& dir);
 
 /// Creates `dir` if needed and writes every (name, content) into it so that
 /// the set appears complete or not at all (temporary files, synced, then
-/// renamed; folders this call created are removed on failure). Throws
-/// std::runtime_error naming the path.
+/// renamed; folders this call created are removed on failure). A name may
+/// include sub-folders ("worst/a.json"); missing ones are created, and
+/// removed again on failure. Throws std::runtime_error naming the path.
 void write_files_atomically(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files);
 
 /// Writes `data` to `path` under a temporary name, then renames it into place,

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "hitchpilot/path/feasibility.hpp"
 #include "hitchpilot/scenario/scenario.hpp"
 
 namespace hitchpilot::io {
@@ -24,8 +25,17 @@ class ScenarioError : public std::runtime_error {
 };
 
 /// Parses and fully validates a scenario (including that its path can be
-/// built and its controller parameters resolve). `source` names it in errors.
+/// built, its controller parameters resolve and the vehicle can follow the
+/// path: an error of check_feasibility() is refused here, naming the
+/// segment). Bounded in time and memory for any input (limits in
+/// docs/scenario-format-extensions.md). `source` names it in errors.
 Scenario parse_scenario(const std::string& json_text, const std::string& source);
+
+/// The feasibility findings of a valid scenario's path (check_feasibility
+/// with its vehicle, control point and controller limit). After
+/// parse_scenario only warnings remain. Throws PathError if the path cannot
+/// be built (never, for a parsed scenario).
+FeasibilityReport scenario_feasibility(const Scenario& sc);
 
 /// Reads and parses a file. Throws ScenarioError (field "file" when unreadable).
 Scenario load_scenario_file(const std::string& path);

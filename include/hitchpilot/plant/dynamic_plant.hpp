@@ -64,6 +64,7 @@ class DynamicPlant final : public Plant {
   VehicleState state() const override;
   double speed_mps() const override;
   double steer_rad() const override { return steer_; }
+  void disturb(double lateral_push_m, double heading_kick_rad) override;
 
   const DynamicParams& params() const { return p_; }
   /// Diagnostics of the last substep.

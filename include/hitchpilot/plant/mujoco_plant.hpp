@@ -34,6 +34,7 @@ class MujocoPlant final : public Plant {
   VehicleState state() const override { return state_; }
   double speed_mps() const override { return speed_; }
   double steer_rad() const override { return steer_; }
+  void disturb(double lateral_push_m, double heading_kick_rad) override;
 
  private:
   void read_back();

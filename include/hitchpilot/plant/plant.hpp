@@ -24,7 +24,21 @@ class Plant {
   virtual VehicleState state() const = 0;
   virtual double speed_mps() const = 0;
   virtual double steer_rad() const = 0;
+  /// Applies a sudden disturbance to the true vehicle (scenario.hpp's
+  /// Disturbance): the whole rig is moved by lateral_push_m to the left of
+  /// the trailer's body heading, then turned by heading_kick_rad about the
+  /// trailer axle centre. Articulation, steering angle and each body's
+  /// velocity in its own frame are unchanged, so the rig keeps driving as it
+  /// was, only from elsewhere. Both values finite; (0, 0) changes nothing.
+  virtual void disturb(double lateral_push_m, double heading_kick_rad) = 0;
 };
+
+/// The state after the disturbance of Plant::disturb, for plants that keep
+/// their pose as a VehicleState: the trailer axle centre moves by exactly
+/// lateral_push_m along the left normal of the trailer heading, both
+/// headings turn by heading_kick_rad, the articulation is kept.
+VehicleState disturbed_state(const VehicleGeometry& g, const VehicleState& s, double lateral_push_m,
+                             double heading_kick_rad);
 
 /// The kinematic model of algorithm.md section 1, integrated by RK4 at a fine
 /// step, with the steering actuator (saturation, rate limit) and a speed that
@@ -42,6 +56,7 @@ class KinematicPlant final : public Plant {
   VehicleState state() const override { return state_; }
   double speed_mps() const override { return speed_; }
   double steer_rad() const override { return steer_; }
+  void disturb(double lateral_push_m, double heading_kick_rad) override;
 
  private:
   VehicleGeometry g_;

@@ -46,6 +46,9 @@ struct RunSummary {
   ErrorStats lateral_error, heading_error;
   Percentiles step_time_us;
   std::string end_reason;  ///< "reached_end", "duration", "jackknife", or a controller status.
+  /// Distance from the control point to the path's end point (the last knot
+  /// of the last segment) when the run ended, whatever the reason, in m.
+  double end_distance_m = 0.0;
 };
 
 struct RunResult {
@@ -69,7 +72,11 @@ std::vector<std::string> plant_names();
 using ProgressCallback = std::function<void(double sim_time_s, double duration_s)>;
 
 /// Runs the closed loop until the end of the path, a jackknife, a safe stop
-/// or the duration. Deterministic except for step_time_us.
+/// or the duration. Deterministic except for step_time_us. The scenario's
+/// disturbances are applied to the plant in time order, each at the first
+/// control step with t >= its t_s, before that step's measurement (so the
+/// controller sees it at once, through any measurement delay); one with t_s
+/// beyond the end of the run is never applied.
 RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant,
                           const ProgressCallback& progress = {});
 
