@@ -399,3 +399,30 @@ TEST(Anticipation, DockingNeedsNoCorrectionAndSwingsOutLess) {
   EXPECT_LT(a.summary.lateral_error.max_abs, 0.8 * b.summary.lateral_error.max_abs);
   EXPECT_LT(a.summary.lateral_error.rms, 0.6 * b.summary.lateral_error.rms);
 }
+
+// --- stopping at the end despite delays (TrackingParams::overshoot_tolerance_m)
+
+TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
+  // With 0.1 s of sensing and 0.1 s of actuation delay at 1.5 m/s every stop
+  // planned from measurements comes about speed x delay late. The controller
+  // must come back to the end point rather than finish where it stopped.
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    Scenario sc;
+    sc.name = "delayed-stop";
+    const double m = dir == Direction::kForward ? 1.0 : -1.0;
+    sc.path = {{dir, {{0, 0, 0, 0}, {m * 30, 0, 0, 0}}}};
+    sc.speed_mps = 1.5;
+    sc.duration_s = 120.0;
+    sc.measurement.delay_s = 0.1;
+    sc.measurement.actuation_delay_s = 0.1;
+    Scenario no_return = sc;
+    no_return.predictive.tracking.overshoot_tolerance_m = 1.0;  // finishes wherever it stands
+    const RunResult with = run_scenario(sc), without = run_scenario(no_return);
+    ASSERT_TRUE(with.summary.reached_end) << with.summary.end_reason;
+    EXPECT_LE(with.summary.end_distance_m, sc.predictive.tracking.overshoot_tolerance_m + 0.005);
+    // The mechanism is what makes the difference: without it the stop is
+    // late by about speed x total delay.
+    EXPECT_GT(without.summary.end_distance_m, 0.1);
+    EXPECT_FALSE(with.summary.jackknifed);
+  }
+}

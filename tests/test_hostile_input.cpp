@@ -540,14 +540,10 @@ TEST_P(HostileMeasurementTest, EveryCaseGivesASafeCommand) {
     const hitchpilot::Command c = controller->step(bad);
     // Time going backwards and a measured steering beyond the limit are
     // things a controller may tolerate (it commands, it does not measure
-    // time); everything else is a measurement no vehicle can be in.
-    // speed_1e9 is a known gap, reported to the lead (src/control is not
-    // this test's to change): every controller takes any finite measured
-    // speed as valid and keeps driving. Its command is still held to finite
-    // and within the steering limit.
+    // time); everything else, a speed of 1e9 m/s included, is a measurement
+    // no vehicle can be in.
     const bool tolerated = h.label == "time_backwards" || h.label == "steer_beyond_max";
-    const bool known_gap = h.label == "speed_1e9";
-    const bool must_stop = !tolerated && !known_gap;
+    const bool must_stop = !tolerated;
     if (const std::string why = check_command(c, sc, must_stop); !why.empty())
       failures.push_back(h.label + ": " + why + " (status " + hitchpilot::to_string(c.status) + ")");
   }

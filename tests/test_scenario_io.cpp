@@ -133,7 +133,11 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"stanley_gain", 0.7},
                      {"stanley_trailer_gain", 0.09},
                      {"hitch_gain", 0.4},
-                     {"max_reference_articulation", 0.45}};
+                     {"max_reference_articulation", 0.45},
+                     {"anticipation", 0.5},
+                     {"prediction_integrator", "rk4"},
+                     {"overshoot_tolerance", 0.04},
+                     {"end_settle", 0.2}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -155,6 +159,10 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(*p.correction_enter_rad, 0.4);
   EXPECT_DOUBLE_EQ(*p.correction_exit_rad, 0.1);
   EXPECT_EQ(p.averaging, hitchpilot::Averaging::kTerminalArticulation);
+  EXPECT_DOUBLE_EQ(p.anticipation, 0.5);
+  EXPECT_EQ(p.prediction_integrator, "rk4");
+  EXPECT_DOUBLE_EQ(p.tracking.overshoot_tolerance_m, 0.04);
+  EXPECT_DOUBLE_EQ(p.tracking.end_settle_s, 0.2);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
   EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);
@@ -380,6 +388,11 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.rate_limited_prediction"},
       {"creep_above_speed", [](json& j) { j["controller"] = {{"creep_speed", 2.0}}; }, "controller.creep_speed"},
       {"bad_averaging", [](json& j) { j["controller"] = {{"averaging", "median"}}; }, "controller.averaging"},
+      {"bad_anticipation", [](json& j) { j["controller"] = {{"anticipation", 1.5}}; }, "controller.anticipation"},
+      {"bad_integrator", [](json& j) { j["controller"] = {{"prediction_integrator", "rk2"}}; },
+       "controller.prediction_integrator"},
+      {"bad_overshoot", [](json& j) { j["controller"] = {{"overshoot_tolerance", 0.001}}; },
+       "controller.overshoot_tolerance"},
       {"negative_max_accel", [](json& j) { j["controller"] = {{"max_accel", -1.0}}; }, "controller.max_accel"},
       {"zero_max_decel", [](json& j) { j["controller"] = {{"max_decel", 0.0}}; }, "controller.max_decel"},
       {"correction_fraction_above_one", [](json& j) { j["controller"] = {{"correction_speed_fraction", 1.5}}; },

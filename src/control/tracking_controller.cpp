@@ -44,6 +44,7 @@ std::string TrackingParams::validate() const {
     return "correction_speed_fraction: must be in (0, 1]";
   if (!(overshoot_tolerance_m > speed.stop_tolerance_m && overshoot_tolerance_m <= 1.0))
     return "overshoot_tolerance: must be above stop_tolerance and at most 1 m";
+  if (!(end_settle_s >= 0.0 && end_settle_s <= 10.0)) return "end_settle: must be in [0, 10] s";
   return {};
 }
 
@@ -59,6 +60,7 @@ void TrackingController::reset(const Measurement& m) {
   progress_.reset(cp.position(), cp.heading_rad);
   finished_ = false;
   reapproaching_ = false;
+  settling_ = false;
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
@@ -81,6 +83,10 @@ Command TrackingController::step(const Measurement& m) noexcept {
   const VehicleState& s = m.state;
   if (!all_finite(m.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, m.speed_mps, m.steer_rad))
     return safe_stop(ControlStatus::kInvalidMeasurement, m);
+  // Finite but impossible: no tractor-trailer moves at 100 m/s or steers its
+  // wheels across; a sensor that says so is broken, and driving on it is not safe.
+  if (std::abs(m.speed_mps) > kMaxPlausibleSpeedMps || std::abs(m.steer_rad) >= 0.5 * kPi)
+    return safe_stop(ControlStatus::kInvalidMeasurement, m);
   if (finished_) return safe_stop(ControlStatus::kFinished, m);
   if (std::abs(s.articulation_rad) > g_.max_articulation())
     return safe_stop(ControlStatus::kArticulationUnsafe, m);
@@ -97,13 +103,31 @@ Command TrackingController::step(const Measurement& m) noexcept {
   const bool standing = std::abs(m.speed_mps) < params_.stopped_speed_mps;
   const double remaining = progress_.remaining_m();
   if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
-  if (standing && !reapproaching_ && remaining <= params_.speed.stop_tolerance_m) {
+  if (!standing) settling_ = false;
+  if (standing && !reapproaching_ && (settling_ || remaining <= params_.speed.stop_tolerance_m)) {
     if (progress_.on_last_segment()) {
-      if (remaining >= -params_.overshoot_tolerance_m) {
+      if (!settling_) {
+        settling_ = true;
+        settle_start_s_ = m.time_s;
+        settle_sum_m_ = 0.0;
+        settle_count_ = 0;
+      }
+      settle_sum_m_ += remaining;
+      ++settle_count_;
+      if (m.time_s - settle_start_s_ + 1e-9 < params_.end_settle_s) {
+        // Hold still while the window fills.
+        Command hold = safe_stop(ControlStatus::kOk, m);
+        hold.articulation_target_rad = s.articulation_rad;
+        return hold;
+      }
+      settling_ = false;
+      const double judged = settle_sum_m_ / settle_count_;
+      if (std::abs(judged) <= params_.overshoot_tolerance_m) {
         finished_ = true;
         return safe_stop(ControlStatus::kFinished, m);
       }
-      reapproaching_ = true;
+      // Past the end: creep back; short of it: drive on below.
+      reapproaching_ = judged < 0.0;
     } else {
       progress_.advance(cp.position(), cp.heading_rad);
       // Standing at the cusp, the next gear is the new segment's.

@@ -558,7 +558,8 @@ class ScenarioParser {
                           "max_desired_articulation", "correction_enter", "correction_exit",
                           "correction_trigger", "max_accel", "max_decel", "creep_speed", "stop_tolerance",
                           "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
-                          "hitch_gain", "max_reference_articulation"});
+                          "hitch_gain", "max_reference_articulation", "anticipation", "prediction_integrator",
+                          "overshoot_tolerance", "end_settle"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
 
     PredictiveParams& p = sc.predictive;
@@ -572,8 +573,14 @@ class ScenarioParser {
       const std::string a = string(*v, "controller.averaging");
       if (a == "mean") p.averaging = Averaging::kMean;
       else if (a == "terminal-articulation") p.averaging = Averaging::kTerminalArticulation;
-      else fail("controller.averaging", "must be \"mean\" or \"terminal-articulation\", got " + in_quotes(a));
+      else if (a == "by-gear") p.averaging.reset();
+      else
+        fail("controller.averaging",
+             "must be \"by-gear\", \"mean\" or \"terminal-articulation\", got " + in_quotes(a));
     }
+    if (const json* v = r.optional("anticipation")) p.anticipation = number(*v, "controller.anticipation");
+    if (const json* v = r.optional("prediction_integrator"))
+      p.prediction_integrator = string(*v, "controller.prediction_integrator");
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");
     // Lower bounds and signs are resolved()'s; the file only caps the sizes.
     auto capped = [&](const json& v, const std::string& field, double hi, const char* unit) {
@@ -612,6 +619,14 @@ class ScenarioParser {
     }
     if (const json* v = r.optional("stop_tolerance"))
       limits.stop_tolerance_m = positive_max(*v, "controller.stop_tolerance", kMaxControllerLengthM, "m");
+    if (const json* v = r.optional("overshoot_tolerance"))
+      p.tracking.overshoot_tolerance_m =
+          positive_max(*v, "controller.overshoot_tolerance", kMaxControllerLengthM, "m");
+    if (const json* v = r.optional("end_settle")) {
+      const double x = number(*v, "controller.end_settle");
+      if (!(x >= 0.0 && x <= 10.0)) fail("controller.end_settle", "must be in [0, 10] s, got " + fmt(x));
+      p.tracking.end_settle_s = x;
+    }
     if (const json* v = r.optional("correction_speed_fraction")) {
       const double f = number(*v, "controller.correction_speed_fraction");
       if (!(f > 0.0 && f <= 1.0))

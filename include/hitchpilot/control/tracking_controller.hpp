@@ -11,6 +11,9 @@
 
 namespace hitchpilot {
 
+/// A measured speed beyond this is taken as a sensor fault (kInvalidMeasurement).
+inline constexpr double kMaxPlausibleSpeedMps = 100.0;
+
 struct TrackingParams {
   SpeedLimits speed;
   /// Control point: signed distance ahead of the trailer axle centre along the
@@ -28,6 +31,10 @@ struct TrackingParams {
   /// 1.2 m/s and 0.1 s); a dock cannot accept that. Must exceed the distance
   /// a creep-speed stop overshoots by (creep x delay), or it hunts.
   double overshoot_tolerance_m = 0.03;
+  /// Standing at the end, the stop is judged from the mean measured position
+  /// over this long rather than from one sample, which a 2 cm sensor would
+  /// misplace by its noise. 0 judges at once.
+  double end_settle_s = 0.5;
 
   /// Empty when usable, else "field: reason" for the first bad field.
   std::string validate() const;
@@ -70,6 +77,9 @@ class TrackingController : public Controller {
   PathProgress progress_;
   bool finished_ = false;
   bool reapproaching_ = false;  ///< creeping back to the end after overshooting it
+  bool settling_ = false;       ///< standing at the end, averaging the remaining distance
+  double settle_start_s_ = 0.0, settle_sum_m_ = 0.0;
+  int settle_count_ = 0;
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;
   double last_time_s_ = 0.0;
