@@ -1,7 +1,8 @@
-# libFuzzer targets (scripts/fuzz.sh). Configure the whole tree with clang and
-# -DHITCHPILOT_BUILD_FUZZERS=ON; the script adds address and undefined-behaviour
-# sanitizers and -fsanitize=fuzzer-no-link to every object, so the library is
-# instrumented for coverage too, and only the fuzzer executables link libFuzzer's main.
+# libFuzzer targets (scripts/fuzz.sh). Built in the sanitizer suite's clang
+# tree, build-san/ (scripts/sanitize.sh, -DHITCHPILOT_BUILD_FUZZERS=ON), which
+# compiles every object with address and undefined-behaviour sanitizers and
+# -fsanitize=fuzzer-no-link, so the library is instrumented for coverage too;
+# only the fuzzer executables link libFuzzer's main (-fsanitize=fuzzer).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "HITCHPILOT_BUILD_FUZZERS needs clang (libFuzzer); configure with CMAKE_CXX_COMPILER=clang++")
 endif()

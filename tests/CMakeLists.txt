@@ -1,8 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Everything the CTest suite runs (every test executable and the CLI), so a
+# tree that only runs the suite (scripts/sanitize.sh) can build just that.
+add_custom_target(hitchpilot_tests)
+add_dependencies(hitchpilot_tests hitchpilot_cli)
+
 function(hitchpilot_test name)
   add_executable(${name} ${ARGN})
+  add_dependencies(hitchpilot_tests ${name})
   target_link_libraries(${name} PRIVATE hitchpilot hitchpilot_io GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     HITCHPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
