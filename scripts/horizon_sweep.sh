@@ -6,11 +6,11 @@ scripts/build.sh --target horizon_sweep >/dev/null
 {
   echo "Machine: $(nproc) cores, $(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed "s/^ *//"), $(date -u +%Y-%m-%d)"
   echo
-  echo "### Paper's averaging (mean of the horizon's steering), the default"
+  echo "### Paper's averaging (mean of the horizon's steering), the default moving forward"
   echo
   build/horizon_sweep mean
   echo
-  echo '### Terminal-articulation averaging (scenario option `"controller": {"averaging": "terminal-articulation"}`)'
+  echo '### Terminal-articulation averaging (`"averaging": "terminal-articulation"`; the default moving backward)'
   echo
   build/horizon_sweep terminal
 }

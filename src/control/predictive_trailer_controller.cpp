@@ -104,9 +104,9 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   // Empty: the mean forward (the paper), the terminal articulation in reverse,
   // where the mean leaves an articulation offset that grows with the horizon.
   horizon_.averaging = p_.averaging.value_or(Averaging::kMean);
+  horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   reverse_horizon_ = horizon_;
   reverse_horizon_.averaging = p_.averaging.value_or(Averaging::kTerminalArticulation);
-  horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   if (p_.anticipation > 0.0) {
     anticipation_.reserve(path.segment_count());
     for (std::size_t i = 0; i < path.segment_count(); ++i)
