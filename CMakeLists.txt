@@ -27,6 +27,7 @@ add_library(hitchpilot
   src/lateral/anticipation.cpp
   src/control/prediction.cpp
   src/control/tracking_controller.cpp
+  src/control/measurement_filter.cpp
   src/control/predictive_trailer_controller.cpp
   src/control/baselines.cpp
   src/plant/kinematic_plant.cpp

@@ -68,6 +68,8 @@ TEST(Baselines, TractorPurePursuitOffTracksTheTrailerOnACircle) {
     s.path[0].knots.push_back({R * std::cos(a), R * std::sin(a) + R, wrap_angle(a + 0.5 * kPi), 1.0 / R});
   }
   s.duration_s = 200.0;
+  // One approach: the off-tracking, not what a retry of the end makes of it.
+  s.predictive.tracking.end_retries = 0;
   const RunSummary r = run_scenario(s, "pure-pursuit").summary;
   const VehicleGeometry& g = s.vehicle;
   // The tractor tracks the trailer's circle, so the trailer runs inside it by about R - R2.

@@ -338,7 +338,8 @@ TEST(Anticipation, IsThePathsOwnCurvatureWhereNoFasterChangeIsAsked) {
     }
     const Path path({{dir, knots}});
     const PathSegment& seg = path.segment(0);
-    const AnticipatedCurvature a(g, seg, 0.8, 1.0);
+    // The rate planning alone (the hitch transient has its own tests).
+    const AnticipatedCurvature a(g, seg, 0.8, 1.0, false);
     for (double s = 0.0; s <= seg.length_m(); s += 0.37)
       EXPECT_NEAR(a.curvature_at(s), seg.at(s).curvature_per_m, 2e-3 * std::abs(k)) << "s=" << s;
   }
@@ -349,7 +350,7 @@ TEST(Anticipation, BuildsTheArticulationBeforeASharpTurnWithinTheModelsRate) {
   const Path path(sc.path);
   const PathSegment& seg = path.segment(0);
   const double limit = 0.8;
-  const AnticipatedCurvature a(sc.vehicle, seg, limit, 1.0);
+  const AnticipatedCurvature a(sc.vehicle, seg, limit, 1.0, false);
   const double gear = -1.0;
   auto need = [&](double s) {
     return std::clamp(steady_state_articulation(sc.vehicle, gear * seg.at(s).curvature_per_m), -limit, limit);
@@ -379,7 +380,8 @@ TEST(Anticipation, BuildsTheArticulationBeforeASharpTurnWithinTheModelsRate) {
 TEST(Anticipation, RefusesAShareOutsideZeroToOne) {
   const Scenario sc = docking_scenario();
   const Path path(sc.path);
-  EXPECT_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, 0.0), std::invalid_argument);
+  EXPECT_NO_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, 0.0));  // the transient alone
+  EXPECT_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, -0.1), std::invalid_argument);
   EXPECT_THROW(AnticipatedCurvature(sc.vehicle, path.segment(0), 0.8, 1.5), std::invalid_argument);
   PredictiveParams p;
   p.anticipation = -0.1;

@@ -62,7 +62,13 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
     r.max_desired_articulation_rad = std::min(articulation_with_reserve(g, 0.5), 0.7 * g.max_articulation());
   if (!r.correction_enter_rad) r.correction_enter_rad = 0.6 * *r.max_desired_articulation_rad;
   if (!r.correction_exit_rad) r.correction_exit_rad = 0.25 * *r.correction_enter_rad;
+  // The same length both ways unless given: longer reversing horizons (0.16 and
+  // 0.2 L2) held a noisy sensor better but cost accuracy on the clean
+  // scenarios, and the measurement filter does the former without the latter
+  // (docs/controller.md).
+  if (!r.reverse_horizon_m) r.reverse_horizon_m = r.horizon_m;
   require(std::isfinite(*r.horizon_m) && *r.horizon_m > 0.0, "horizon_m", "must be > 0");
+  require(std::isfinite(*r.reverse_horizon_m) && *r.reverse_horizon_m > 0.0, "reverse_horizon", "must be > 0");
   require(std::isfinite(*r.law_distance_m) && *r.law_distance_m > 0.0, "law_distance_m", "must be > 0");
   require(std::isfinite(r.anticipation) && r.anticipation >= 0.0 && r.anticipation <= 1.0, "anticipation",
           "must be in [0, 1]");
@@ -106,11 +112,15 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   horizon_.averaging = p_.averaging.value_or(Averaging::kMean);
   horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   reverse_horizon_ = horizon_;
+  reverse_horizon_.step_s = *p_.reverse_horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   reverse_horizon_.averaging = p_.averaging.value_or(Averaging::kTerminalArticulation);
-  if (p_.anticipation > 0.0) {
-    anticipation_.reserve(path.segment_count());
-    for (std::size_t i = 0; i < path.segment_count(); ++i)
-      anticipation_.emplace_back(g, path.segment(i), *p_.max_desired_articulation_rad, p_.anticipation);
+  if (p_.anticipation > 0.0 || p_.hitch_transient) {
+    // Indexed like the progress steer() receives: the tracked path, retry legs included.
+    const Path& tracked = tracked_path();
+    anticipation_.reserve(tracked.segment_count());
+    for (std::size_t i = 0; i < tracked.segment_count(); ++i)
+      anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
+                                 p_.hitch_transient);
   }
 }
 

@@ -45,22 +45,70 @@ std::string TrackingParams::validate() const {
   if (!(overshoot_tolerance_m > speed.stop_tolerance_m && overshoot_tolerance_m <= 1.0))
     return "overshoot_tolerance: must be above stop_tolerance and at most 1 m";
   if (!(end_settle_s >= 0.0 && end_settle_s <= 10.0)) return "end_settle: must be in [0, 10] s";
+  if (!(end_retries >= 0 && end_retries <= 10)) return "end_retries: must be an integer in [0, 10]";
+  if (!(end_tolerance_m > 0.0 && end_tolerance_m <= 1.0)) return "end_tolerance: must be in (0, 1] m";
+  if (!(measurement_filter_gain > 0.0 && measurement_filter_gain <= 1.0))
+    return "measurement_filter_gain: must be in (0, 1]";
+  if (retry_distance_m && !(*retry_distance_m > 0.0 && *retry_distance_m <= 1000.0))
+    return "retry_distance: must be in (0, 1000] m";
   return {};
 }
 
+double retry_pull_away_m(const VehicleGeometry& g, const TrackingParams& p, double final_segment_length_m) {
+  const double vehicle_m = 2.0 * (g.tractor_wheelbase_m + g.trailer_wheelbase_m);
+  return std::min(p.retry_distance_m.value_or(vehicle_m), final_segment_length_m);
+}
+
+namespace {
+
+constexpr std::size_t kNoSegment = static_cast<std::size_t>(-1);
+// The end is judged at this many standard errors of the settle window's
+// mean (a 0.1 % chance, for Gaussian noise, of accepting a stop outside).
+constexpr double kEndConfidence = 3.0;
+// How long, in settle times, the window may grow while undecided.
+constexpr double kMaxSettleWindows = 4.0;
+
+// The given path, and when retries are enabled its final segment driven back
+// (pull-away) and forth (new approach): exact copies of the same curve.
+Path tracked_path_of(const Path& path, bool retries) {
+  std::vector<SegmentSpec> specs;
+  specs.reserve(path.segment_count() + 2);
+  for (std::size_t i = 0; i < path.segment_count(); ++i) specs.push_back(path.segment(i).spec());
+  if (retries) {
+    const SegmentSpec final_spec = specs.back();
+    specs.push_back(reversed(final_spec));
+    specs.push_back(final_spec);
+  }
+  return Path(specs);
+}
+
+}  // namespace
+
 TrackingController::TrackingController(const VehicleGeometry& g, const Path& path,
                                        const TrackingParams& params)
-    : g_(g), params_(params), progress_(path) {
-  if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
-  if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
+    : g_(g),
+      params_(params),
+      path_([&] {
+        if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
+        if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
+        return tracked_path_of(path, params.end_retries > 0);
+      }()),
+      progress_(path_),
+      filter_(g, params.measurement_filter_gain),
+      final_index_(path.segment_count() - 1),
+      pull_away_index_(params.end_retries > 0 ? final_index_ + 1 : kNoSegment),
+      approach_index_(params.end_retries > 0 ? final_index_ + 2 : kNoSegment) {
+  pull_away_m_ = retry_pull_away_m(g, params, path.segment(final_index_).length_m());
 }
 
 void TrackingController::reset(const Measurement& m) {
   const Pose2 cp = control_point(m.state);
   progress_.reset(cp.position(), cp.heading_rad);
+  filter_.clear();
   finished_ = false;
   reapproaching_ = false;
   settling_ = false;
+  retries_ = 0;
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
@@ -75,21 +123,28 @@ Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
   c.speed_mps = 0.0;
   c.mode = DrivingMode::kStopped;
   c.status = why;
-  c.segment = progress_.segment_index();
+  c.segment = std::min(progress_.segment_index(), final_index_);
+  c.end_retries = retries_;
   return c;
 }
 
-Command TrackingController::step(const Measurement& m) noexcept {
+Command TrackingController::step(const Measurement& raw) noexcept {
+  {
+    const VehicleState& s = raw.state;
+    if (!all_finite(raw.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, raw.speed_mps, raw.steer_rad))
+      return safe_stop(ControlStatus::kInvalidMeasurement, raw);
+    // Finite but impossible: no tractor-trailer moves at 100 m/s or steers its
+    // wheels across; a sensor that says so is broken, and driving on it is not safe.
+    if (std::abs(raw.speed_mps) > kMaxPlausibleSpeedMps || std::abs(raw.steer_rad) >= 0.5 * kPi)
+      return safe_stop(ControlStatus::kInvalidMeasurement, raw);
+  }
+  if (finished_) return safe_stop(ControlStatus::kFinished, raw);
+  // On the measurement itself, not the estimate: a sensor that reports the
+  // rig folding must stop it at once, not after the filter believes it.
+  if (std::abs(raw.state.articulation_rad) > g_.max_articulation())
+    return safe_stop(ControlStatus::kArticulationUnsafe, raw);
+  const Measurement m = filter_.update(raw);
   const VehicleState& s = m.state;
-  if (!all_finite(m.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, m.speed_mps, m.steer_rad))
-    return safe_stop(ControlStatus::kInvalidMeasurement, m);
-  // Finite but impossible: no tractor-trailer moves at 100 m/s or steers its
-  // wheels across; a sensor that says so is broken, and driving on it is not safe.
-  if (std::abs(m.speed_mps) > kMaxPlausibleSpeedMps || std::abs(m.steer_rad) >= 0.5 * kPi)
-    return safe_stop(ControlStatus::kInvalidMeasurement, m);
-  if (finished_) return safe_stop(ControlStatus::kFinished, m);
-  if (std::abs(s.articulation_rad) > g_.max_articulation())
-    return safe_stop(ControlStatus::kArticulationUnsafe, m);
 
   const Pose2 cp = control_point(s);
   const Projection& p = progress_.update(cp.position(), cp.heading_rad);
@@ -105,29 +160,70 @@ Command TrackingController::step(const Measurement& m) noexcept {
   if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
   if (!standing) settling_ = false;
   if (standing && !reapproaching_ && (settling_ || remaining <= params_.speed.stop_tolerance_m)) {
-    if (progress_.on_last_segment()) {
+    if (on_final_leg()) {
       if (!settling_) {
         settling_ = true;
         settle_start_s_ = m.time_s;
         settle_sum_m_ = 0.0;
+        settle_lateral_sum_m_ = settle_sq_sum_m2_ = settle_lateral_sq_sum_m2_ = 0.0;
         settle_count_ = 0;
       }
-      settle_sum_m_ += remaining;
+      // Judged on the raw measurements: the filter's samples are correlated,
+      // so their spread would understate the sensor's noise.
+      const Pose2 raw_cp = control_point(raw.state);
+      const Projection raw_p = progress_.segment().project_near(raw_cp.position(), raw_cp.heading_rad, p.cursor);
+      const double raw_remaining = remaining + (p.s_m - raw_p.s_m);
+      settle_sum_m_ += raw_remaining;
+      settle_lateral_sum_m_ += raw_p.lateral_error_m;
+      settle_sq_sum_m2_ += raw_remaining * raw_remaining;
+      settle_lateral_sq_sum_m2_ += raw_p.lateral_error_m * raw_p.lateral_error_m;
       ++settle_count_;
-      if (m.time_s - settle_start_s_ + 1e-9 < params_.end_settle_s) {
-        // Hold still while the window fills.
+      const double elapsed_s = m.time_s - settle_start_s_ + 1e-9;
+      auto hold_still = [&] {
         Command hold = safe_stop(ControlStatus::kOk, m);
         hold.articulation_target_rad = s.articulation_rad;
         return hold;
+      };
+      if (elapsed_s < params_.end_settle_s) return hold_still();  // the window fills
+      const double n = settle_count_;
+      const double along = settle_sum_m_ / n;
+      const double lateral = settle_lateral_sum_m_ / n;
+      if (std::abs(along) <= params_.overshoot_tolerance_m) {
+        // Standard error of a window's mean; 0 from a single sample.
+        auto standard_error = [n](double mean, double sq_sum) {
+          return n > 1.0 ? std::sqrt(std::max(sq_sum / n - mean * mean, 0.0) / (n - 1.0)) : 0.0;
+        };
+        const double miss_m = std::hypot(along, lateral);
+        const double spread_m = std::hypot(standard_error(along, settle_sq_sum_m2_),
+                                           standard_error(lateral, settle_lateral_sq_sum_m2_));
+        // Decided at three standard errors; while the window cannot tell,
+        // it grows (up to four settle times), which shrinks them.
+        const bool within = miss_m + kEndConfidence * spread_m <= params_.end_tolerance_m;
+        const bool outside = miss_m - kEndConfidence * spread_m > params_.end_tolerance_m;
+        if (!within && !outside && elapsed_s < kMaxSettleWindows * params_.end_settle_s) return hold_still();
+        settling_ = false;
+        if (retries_ >= params_.end_retries || within) {
+          finished_ = true;
+          return safe_stop(ControlStatus::kFinished, m);
+        }
+        // Missed the end point sideways: pull away along the final segment
+        // in the other gear, then approach again.
+        ++retries_;
+        progress_.start_segment(pull_away_index_, cp.position(), cp.heading_rad, 0.0);
+        progress_.set_leg_end(pull_away_m_);
+        last_gear_ = sign_of(progress_.segment().direction());
+      } else {
+        // Past the end: creep back; short of it: drive on below.
+        settling_ = false;
+        reapproaching_ = along < 0.0;
       }
-      settling_ = false;
-      const double judged = settle_sum_m_ / settle_count_;
-      if (std::abs(judged) <= params_.overshoot_tolerance_m) {
-        finished_ = true;
-        return safe_stop(ControlStatus::kFinished, m);
-      }
-      // Past the end: creep back; short of it: drive on below.
-      reapproaching_ = judged < 0.0;
+    } else if (progress_.segment_index() == pull_away_index_) {
+      // Pulled away: approach again from where the vehicle stands; the
+      // reversed segment's arc length runs back from the end.
+      const double from_end_m = progress_.projection().s_m;
+      const double final_length_m = path_.segment(final_index_).length_m();
+      progress_.start_segment(approach_index_, cp.position(), cp.heading_rad, final_length_m - from_end_m);
+      last_gear_ = sign_of(progress_.segment().direction());
     } else {
       progress_.advance(cp.position(), cp.heading_rad);
       // Standing at the cusp, the next gear is the new segment's.
@@ -150,7 +246,8 @@ Command TrackingController::step(const Measurement& m) noexcept {
     Command c;
     c.steer_rad = last_steer_rad_;
     c.articulation_target_rad = s.articulation_rad;
-    c.segment = progress_.segment_index();
+    c.segment = std::min(progress_.segment_index(), final_index_);
+    c.end_retries = retries_;
     c.speed_mps = ramp_speed(params_.speed, last_speed_command_mps_,
                              remaining < 0.0 ? gear * params_.speed.creep_mps : 0.0, dt);
     c.mode = gear > 0.0 ? DrivingMode::kForward : DrivingMode::kBackward;
@@ -167,7 +264,8 @@ Command TrackingController::step(const Measurement& m) noexcept {
   Command c;
   c.steer_rad = clamp_abs(d.steer_rad, g_.max_steer_rad);
   c.articulation_target_rad = d.articulation_target_rad;
-  c.segment = progress_.segment_index();
+  c.segment = std::min(progress_.segment_index(), final_index_);
+  c.end_retries = retries_;
   c.mode = d.mode;
   double target = 0.0;  // brake to a stop before a gear change
   if (standing || motion_sign == d.gear) {

@@ -165,6 +165,7 @@ std::string summary_json(const RunSummary& s) {
   j["step_time_us"] = {{"median", s.step_time_us.median}, {"p99", s.step_time_us.p99}};
   j["end_reason"] = s.end_reason;
   j["end_distance"] = s.end_distance_m;
+  j["end_retries"] = s.end_retries;
   // Replace invalid UTF-8 in the scenario name rather than failing the run.
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
@@ -186,6 +187,7 @@ std::string human_summary(const RunSummary& s) {
     out += "result:         did not reach the end (" + s.end_reason + ")\n";
   add("sim time:       %.2f s\n", s.sim_time_s);
   add("corrections:    %d\n", s.corrections);
+  if (s.end_retries > 0) add("end retries:    %d\n", s.end_retries);
   auto errors = [&](const char* label, const ErrorStats& e, double scale, const char* unit) {
     add("%s rms %.1f, max %.1f, final %.1f, steady state %.1f %s\n", label, e.rms * scale, e.max_abs * scale,
         e.final_abs * scale, e.steady_state * scale, unit);

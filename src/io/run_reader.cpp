@@ -141,6 +141,12 @@ RunSummary parse_summary_json(const std::string& text, const std::string& source
     s.end_reason = it->get<std::string>();
   }
   if (j.contains("end_distance")) s.end_distance_m = number_field(j, "end_distance", "", source);
+  if (j.contains("end_retries")) {
+    const double retries = number_field(j, "end_retries", "", source);
+    if (retries < 0 || retries != std::floor(retries) || retries > 1e9)
+      throw RunReadError(source + ": end_retries: must be a whole number >= 0");
+    s.end_retries = static_cast<int>(retries);
+  }
   return s;
 }
 

@@ -554,12 +554,13 @@ class ScenarioParser {
     if (!j.is_object()) fail("controller", "must be a controller name or an object, got " + describe(j));
     const ObjectReader r(j, "controller", source_,
                          {"name", "lateral_law", "minimiser", "rate_limited_prediction", "averaging",
-                          "horizon_steps", "horizon", "law_distance", "approach_angle",
+                          "horizon_steps", "horizon", "reverse_horizon", "law_distance", "approach_angle",
                           "max_desired_articulation", "correction_enter", "correction_exit",
                           "correction_trigger", "max_accel", "max_decel", "creep_speed", "stop_tolerance",
                           "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
-                          "hitch_gain", "max_reference_articulation", "anticipation", "prediction_integrator",
-                          "overshoot_tolerance", "end_settle"});
+                          "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "prediction_integrator",
+                          "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
+                          "retry_distance", "measurement_filter_gain"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
 
     PredictiveParams& p = sc.predictive;
@@ -579,6 +580,8 @@ class ScenarioParser {
              "must be \"by-gear\", \"mean\" or \"terminal-articulation\", got " + in_quotes(a));
     }
     if (const json* v = r.optional("anticipation")) p.anticipation = number(*v, "controller.anticipation");
+    if (const json* v = r.optional("hitch_transient"))
+      p.hitch_transient = boolean(*v, "controller.hitch_transient");
     if (const json* v = r.optional("prediction_integrator"))
       p.prediction_integrator = string(*v, "controller.prediction_integrator");
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");
@@ -590,6 +593,8 @@ class ScenarioParser {
     };
     if (const json* v = r.optional("horizon"))
       p.horizon_m = capped(*v, "controller.horizon", kMaxControllerLengthM, "m");
+    if (const json* v = r.optional("reverse_horizon"))
+      p.reverse_horizon_m = capped(*v, "controller.reverse_horizon", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("law_distance"))
       p.law_distance_m = capped(*v, "controller.law_distance", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("approach_angle"))
@@ -627,6 +632,23 @@ class ScenarioParser {
       if (!(x >= 0.0 && x <= 10.0)) fail("controller.end_settle", "must be in [0, 10] s, got " + fmt(x));
       p.tracking.end_settle_s = x;
     }
+    if (const json* v = r.optional("end_retries")) {
+      const int n = integer(*v, "controller.end_retries");
+      if (n < 0 || n > 10) fail("controller.end_retries", "must be an integer in [0, 10], got " + std::to_string(n));
+      p.tracking.end_retries = n;
+    }
+    if (const json* v = r.optional("end_tolerance")) {
+      const double x = number(*v, "controller.end_tolerance");
+      if (!(x > 0.0 && x <= 1.0)) fail("controller.end_tolerance", "must be in (0, 1] m, got " + fmt(x));
+      p.tracking.end_tolerance_m = x;
+    }
+    if (const json* v = r.optional("measurement_filter_gain")) {
+      const double x = number(*v, "controller.measurement_filter_gain");
+      if (!(x > 0.0 && x <= 1.0)) fail("controller.measurement_filter_gain", "must be in (0, 1], got " + fmt(x));
+      p.tracking.measurement_filter_gain = x;
+    }
+    if (const json* v = r.optional("retry_distance"))
+      p.tracking.retry_distance_m = positive_max(*v, "controller.retry_distance", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("correction_speed_fraction")) {
       const double f = number(*v, "controller.correction_speed_fraction");
       if (!(f > 0.0 && f <= 1.0))

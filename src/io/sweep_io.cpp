@@ -385,6 +385,7 @@ const std::vector<Column>& columns() {
       bool_col("jackknifed", &SweepRow::jackknifed),
       text_col("end_reason", &SweepRow::end_reason),
       int_col("corrections", &SweepRow::corrections),
+      int_col("end_retries", &SweepRow::end_retries),
       num_col("sim_time", &SweepRow::sim_time_s),
       num_col("end_distance", &SweepRow::end_distance_m),
       stat_col("lateral_rms", &SweepRow::lateral_error, &ErrorStats::rms),

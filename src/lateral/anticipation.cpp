@@ -6,6 +6,48 @@
 
 namespace hitchpilot {
 
+std::vector<double> path_articulation_profile(const VehicleGeometry& g, const std::vector<double>& kb,
+                                              double step_m, double gear) {
+  const std::size_t n = kb.size();
+  std::vector<double> phi(n);
+  for (std::size_t i = 0; i < n; ++i) phi[i] = steady_state_articulation(g, kb[i]);
+  const double M = g.hitch_offset_m, L2 = g.trailer_wheelbase_m;
+  // Below 2 cm the correction, about M dphi/ds, stays under a few mrad on
+  // any path the controller can follow, and the ODE gets stiff.
+  if (std::abs(M) < 0.02 || n < 2) return phi;
+  // The tractor curvature is left free up to well past its reach: where the
+  // path changes faster than full steering allows, clamping it here would
+  // integrate a late, causal profile; the rate passes that follow plan that
+  // change ahead instead. The bound only keeps the value finite.
+  const double k_max = 10.0 * g.max_curvature_per_m();
+  // dphi/ds per metre of the trailer's travel, on the path (body curvature k).
+  auto rate = [&](double p, double k) {
+    const double c = std::cos(p), s = std::sin(p);
+    const double den = M * (c + k * L2 * s);
+    double k1 = std::abs(den) > 1e-9 ? (s - k * L2 * c) / den : std::copysign(k_max, (s - k * L2 * c) * M);
+    k1 = std::clamp(k1, -k_max, k_max);
+    const double trailer_speed = std::max(c + M * k1 * s, 0.1);  // per unit tractor speed
+    return gear * (k1 * (1.0 + (M / L2) * c) - s / L2) / trailer_speed;
+  };
+  // Stable direction: decaying over |M| backward in s when gear * M > 0.
+  const bool from_end = gear * M > 0.0;
+  // Explicit steps well inside the stability bound of a decay over |M|.
+  const int sub = std::max(1, static_cast<int>(std::ceil(step_m / (0.25 * std::abs(M)))));
+  const double h = step_m / sub;
+  for (std::size_t j = 1; j < n; ++j) {
+    const std::size_t from = from_end ? n - j : j - 1, to = from_end ? n - 1 - j : j;
+    double p = phi[from];
+    for (int q = 0; q < sub; ++q) {
+      const double f = static_cast<double>(q) / sub;
+      const double k = kb[from] + f * (kb[to] - kb[from]);
+      p += (from_end ? -h : h) * rate(p, k);
+      p = std::clamp(p, -0.5 * kPi, 0.5 * kPi);
+    }
+    phi[to] = p;
+  }
+  return phi;
+}
+
 ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, double gear) {
   const double L2 = g.trailer_wheelbase_m;
   // The hitch offset's lever on the trailer is bounded to keep the rate
@@ -17,9 +59,9 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 }
 
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
-                                           double limit_rad, double rate_fraction) {
-  if (!(rate_fraction > 0.0 && rate_fraction <= 1.0))
-    throw std::invalid_argument("anticipation: must be in (0, 1]");
+                                           double limit_rad, double rate_fraction, bool hitch_transient) {
+  if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
+    throw std::invalid_argument("anticipation: must be in [0, 1]");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
   const double length = segment.length_m();
   // A tenth of the distance over which full steering changes the
@@ -32,16 +74,20 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
 
   // Steady-state need at each sample. The knot curvature is body heading per
   // metre of travel; per metre of the trailer's forward motion it carries the gear's sign.
-  std::vector<double> need(n), up(n), down(n);
+  std::vector<double> need(n), up(n), down(n), body_curvature(n);
   for (std::size_t i = 0; i < n; ++i) {
     // Clamped: i * step can round past the end, where at() continues straight.
     const double k = segment.at(std::min(static_cast<double>(i) * step_m_, length)).curvature_per_m;
-    need[i] = std::clamp(steady_state_articulation(g, gear * k), -limit_rad, limit_rad);
+    body_curvature[i] = gear * k;
+    need[i] = steady_state_articulation(g, body_curvature[i]);
   }
+  if (hitch_transient) need = path_articulation_profile(g, body_curvature, step_m_, gear);
+  for (double& phi : need) phi = std::clamp(phi, -limit_rad, limit_rad);
   // Backward passes: the lowest articulation from which a rise at the
   // planned rate still meets every later need, and the highest from which a fall does.
-  up[n - 1] = down[n - 1] = need[n - 1];
-  for (std::size_t j = n - 1; j-- > 0;) {
+  up = need;
+  down = need;
+  for (std::size_t j = n - 1; rate_fraction > 0.0 && j-- > 0;) {
     const ArticulationRates ru = max_articulation_rates(g, up[j + 1], gear);
     const ArticulationRates rd = max_articulation_rates(g, down[j + 1], gear);
     up[j] = std::max(need[j], up[j + 1] - rate_fraction * ru.up_per_m * step_m_);

@@ -37,6 +37,14 @@ Vec2 unit_tangent(const QuinticHermite& q, double u) {
 
 }  // namespace
 
+SegmentSpec reversed(const SegmentSpec& spec) {
+  SegmentSpec r;
+  r.direction = spec.direction == Direction::kForward ? Direction::kBackward : Direction::kForward;
+  r.knots.assign(spec.knots.rbegin(), spec.knots.rend());
+  for (Knot& k : r.knots) k.curvature_per_m = -k.curvature_per_m;
+  return r;
+}
+
 PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
     : direction_(spec.direction), knots_(spec.knots) {
   if (knots_.size() < 2) throw PathError(field + ".knots", "a segment needs at least two knots");

@@ -138,6 +138,7 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
                         ? previous_mode
                         : cmd.mode;
     sum.sim_time_s = t;
+    sum.end_retries = cmd.end_retries;
 
     if (std::abs(true_m.state.articulation_rad) > max_art) {
       sum.jackknifed = true;

@@ -56,6 +56,7 @@ SweepRow make_row(const SweepSample& sample, const std::string& controller, cons
   r.jackknifed = summary.jackknifed;
   r.end_reason = summary.end_reason;
   r.corrections = summary.corrections;
+  r.end_retries = summary.end_retries;
   r.sim_time_s = summary.sim_time_s;
   r.end_distance_m = summary.end_distance_m;
   r.lateral_error = summary.lateral_error;

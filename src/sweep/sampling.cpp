@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "hitchpilot/sweep/sweep.hpp"
+#include "hitchpilot/control/tracking_controller.hpp"
 
 namespace hitchpilot {
 
@@ -284,6 +285,12 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
   }
 
   double duration = spec.duration_factor * nominal_s + spec.duration_per_stop_s * out.segments;
+  // Time for the controller's own end retries, at the same allowance: each
+  // drives the pull-away leg out and back and stops twice.
+  const TrackingParams& tracking = sc.predictive.tracking;
+  const double pull_away_m = retry_pull_away_m(g, tracking, path.segment(path.segment_count() - 1).length_m());
+  duration += tracking.end_retries *
+              (spec.duration_factor * 2.0 * pull_away_m / sc.speed_mps + 2.0 * spec.duration_per_stop_s);
   if (!random_paths) duration = std::max(duration, base.duration_s * base.speed_mps / sc.speed_mps);
   // Whole seconds: a limit that reads as what it is in the replay file.
   sc.duration_s = std::ceil(duration);

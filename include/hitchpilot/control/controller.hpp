@@ -38,6 +38,8 @@ struct Command {
   ControlStatus status = ControlStatus::kOk;
   double articulation_target_rad = 0.0;  ///< phi_des where the controller has one, else 0.
   std::size_t segment = 0;   ///< Index of the path segment being driven.
+  /// Approaches of the path's end retried so far (TrackingParams::end_retries).
+  int end_retries = 0;
 };
 
 /// A path-tracking controller bound to one vehicle and one path.

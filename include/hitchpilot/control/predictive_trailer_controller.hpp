@@ -42,6 +42,8 @@ struct PredictiveParams {
   std::optional<Averaging> averaging;
   int horizon_steps = 10;                   ///< N
   std::optional<double> horizon_m;          ///< N * dt_p * cruise speed, in metres of travel
+  /// The same while reversing; empty: derived from the geometry (resolved()).
+  std::optional<double> reverse_horizon_m;
   std::optional<double> law_distance_m;     ///< the lateral law's distance scale
   /// Largest approach angle the rear-wheel-feedback law asks for far from the
   /// path (0: Samson's law unmodified).
@@ -55,6 +57,12 @@ struct PredictiveParams {
   /// (lateral/anticipation.hpp); 0 uses the path's curvature where it is, as
   /// the paper does.
   double anticipation = 1.0;
+  /// Feed forward the articulation that keeps an off-axle-hitched trailer
+  /// exactly on the path while its curvature changes (the hitch offset's
+  /// transient, path_articulation_profile() in lateral/anticipation.hpp),
+  /// rather than the steady state of the curvature at each point. Does
+  /// nothing for a hitch on the axle.
+  bool hitch_transient = true;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and

@@ -3,9 +3,12 @@
 // measurement checks, progress along the segments, gear changes, the speed
 // profile and the safe stops. Concrete controllers supply steer().
 
+#include <cstddef>
+#include <optional>
 #include <string>
 
 #include "hitchpilot/control/controller.hpp"
+#include "hitchpilot/control/measurement_filter.hpp"
 #include "hitchpilot/control/speed_profile.hpp"
 #include "hitchpilot/path/path_progress.hpp"
 
@@ -35,20 +38,55 @@ struct TrackingParams {
   /// over this long rather than from one sample, which a 2 cm sensor would
   /// misplace by its noise. 0 judges at once.
   double end_settle_s = 0.5;
+  /// Standing at the end (along the path within overshoot_tolerance_m) but
+  /// farther than end_tolerance_m from the end point, judged over the settle
+  /// window, the vehicle pulls away along the final segment in the other gear
+  /// and makes the approach again, as a driver who misses a dock does; at
+  /// most this many times, then it finishes where it stands. 0: one approach,
+  /// as in the paper. In [0, 10].
+  int end_retries = 2;
+  /// Distance from the path's end point, lateral and along, within which an
+  /// approach is accepted (see end_retries); in (0, 1] m. Judged on the
+  /// settle window's mean moved away from the end point by two standard
+  /// errors of that mean, so a noisy sensor does not accept a stop that is
+  /// only within tolerance by its noise (a clean one judges the mean).
+  double end_tolerance_m = 0.05;
+  /// How far a retry pulls away along the final segment, in metres of the
+  /// control point's travel; empty: two vehicle lengths, 2 (L1 + L2), long
+  /// enough for the trailer to realign behind the tractor and for the law to
+  /// settle again on the way back. Always capped at the final segment's length.
+  std::optional<double> retry_distance_m;
+  /// Share of each measurement the state estimate takes (MeasurementFilter);
+  /// 1 uses the measurements as they come. In (0, 1]. The default averages a
+  /// noisy sensor over about 7 control periods; a model-explained motion
+  /// passes unchanged, so a clean sensor sees no difference (docs/controller.md).
+  double measurement_filter_gain = 0.15;
 
   /// Empty when usable, else "field: reason" for the first bad field.
   std::string validate() const;
 };
 
+/// Length of a retry's pull-away leg: retry_distance_m, or 2 (L1 + L2) when
+/// empty, capped at the final segment's length.
+double retry_pull_away_m(const VehicleGeometry& g, const TrackingParams& p, double final_segment_length_m);
+
 class TrackingController : public Controller {
  public:
   /// Throws std::invalid_argument ("field: reason") for unusable parameters.
   TrackingController(const VehicleGeometry& g, const Path& path, const TrackingParams& params);
+  TrackingController(const TrackingController&) = delete;
+  TrackingController& operator=(const TrackingController&) = delete;
   void reset(const Measurement& m) override;
   Command step(const Measurement& m) noexcept final;
 
   const VehicleGeometry& geometry() const { return g_; }
   const TrackingParams& tracking_params() const { return params_; }
+  /// The path the controller drives: the given one, followed when end
+  /// retries are enabled by its final segment reversed (the pull-away leg)
+  /// and the final segment again (the new approach). Segment indices in the
+  /// PathProgress handed to steer() refer to it; Command::segment reports the
+  /// given path's index (the retry legs lie on its final segment).
+  const Path& tracked_path() const { return path_; }
 
  protected:
   /// What a concrete controller decides at each step.
@@ -71,14 +109,27 @@ class TrackingController : public Controller {
 
  private:
   Command safe_stop(ControlStatus why, const Measurement& m);
+  bool on_final_leg() const {
+    return progress_.segment_index() == final_index_ || progress_.segment_index() == approach_index_;
+  }
 
   VehicleGeometry g_;
   TrackingParams params_;
+  Path path_;  ///< tracked_path(); progress_ points into it
   PathProgress progress_;
+  MeasurementFilter filter_;
+  std::size_t final_index_ = 0;    ///< the given path's last segment
+  std::size_t pull_away_index_;    ///< the reversed final segment, or npos
+  std::size_t approach_index_;     ///< the final segment again, or npos
+  double pull_away_m_ = 0.0;       ///< length of the pull-away leg
+  int retries_ = 0;                ///< retries started since reset
   bool finished_ = false;
   bool reapproaching_ = false;  ///< creeping back to the end after overshooting it
   bool settling_ = false;       ///< standing at the end, averaging the remaining distance
   double settle_start_s_ = 0.0, settle_sum_m_ = 0.0;
+  // Sums of the lateral error and of both squares, for the spread of the
+  // window's samples (the sensor's noise).
+  double settle_lateral_sum_m_ = 0.0, settle_sq_sum_m2_ = 0.0, settle_lateral_sq_sum_m2_ = 0.0;
   int settle_count_ = 0;
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;

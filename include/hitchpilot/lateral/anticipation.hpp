@@ -26,22 +26,45 @@ struct ArticulationRates {
 };
 ArticulationRates max_articulation_rates(const VehicleGeometry& g, double articulation_rad, double gear);
 
+/// The articulation that keeps the trailer exactly on a path whose body
+/// curvature changes, for a hitch off the tractor's axle (M != 0): there the
+/// trailer's curvature depends on the tractor's yaw rate as well as on phi,
+///   kappa_b = (sin phi - M kappa_1 cos phi) / (L2 (cos phi + M kappa_1 sin phi)),
+/// so while phi changes, the steady-state articulation of the curvature is
+/// wrong by about M dphi/ds. Solving that for the tractor curvature kappa_1
+/// and putting it into the model's dphi/ds gives an ODE in the arc length
+/// whose solution is the articulation the path needs; it is unstable one way
+/// (e-folding over |M|: forward with M > 0, reversing with M < 0) and is
+/// integrated the other way, from the end where the path settles, so only the
+/// bounded solution is kept. `body_curvature_per_m[i]` is the body curvature
+/// at s = i * step_m (per metre of the body's forward motion); `gear` +1 or
+/// -1. Returns one articulation per sample. With |M| below 2 cm, or where
+/// the tractor cannot steer what is needed (the curvature is clamped to its
+/// reach), it reduces to or stays near the steady state.
+std::vector<double> path_articulation_profile(const VehicleGeometry& g,
+                                              const std::vector<double>& body_curvature_per_m,
+                                              double step_m, double gear);
+
 /// The feed-forward curvature profile of one segment: at arc length s, the
 /// travel curvature whose steady-state articulation is the articulation the
 /// trailer must have at s so that, changing at rate_fraction of its fastest
-/// rate, it meets the steady-state articulation of every point ahead
-/// (clamped to the controller's articulation limit). Where the path asks for
-/// no faster change than that, it is the path's own curvature.
+/// rate, it meets the articulation the path needs at every point ahead
+/// (clamped to the controller's articulation limit). That need is the
+/// steady state of the path's curvature, or with hitch_transient the exact
+/// articulation of path_articulation_profile(). Where the path asks for no
+/// faster change than that and the hitch is on the axle, it is the path's
+/// own curvature.
 ///
 /// Built once per segment (allocates); curvature_at() is allocation-free,
 /// O(1), and clamps s to the segment.
 class AnticipatedCurvature {
  public:
-  /// rate_fraction in (0, 1]: the share of the full-steering rate the
-  /// anticipation may plan with (the rest stays for feedback).
+  /// rate_fraction in [0, 1]: the share of the full-steering rate the
+  /// anticipation may plan with (the rest stays for feedback); 0 plans no
+  /// rise or fall ahead of the need.
   /// limit_rad: the articulation the controller asks for at most, > 0.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
-                       double rate_fraction);
+                       double rate_fraction, bool hitch_transient = true);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
 

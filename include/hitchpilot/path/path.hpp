@@ -27,6 +27,12 @@ struct SegmentSpec {
   std::vector<Knot> knots;
 };
 
+/// The same curve driven the other way, in the other gear: knots in reverse
+/// order, each curvature negated (s runs the other way; the body headings do
+/// not change). The quintic Hermite pieces built from it are the original
+/// ones with u -> 1 - u, so the geometry is identical, not refitted.
+SegmentSpec reversed(const SegmentSpec& spec);
+
 /// Raised when a path cannot be built; field() names the offending item in
 /// the scenario's terms, e.g. "path[1].knots[3]".
 class PathError : public std::invalid_argument {
@@ -71,6 +77,8 @@ class PathSegment {
   PathSegment(const SegmentSpec& spec, const std::string& field);
 
   Direction direction() const { return direction_; }
+  /// The direction and knots this segment was built from.
+  SegmentSpec spec() const { return {direction_, knots_}; }
   double length_m() const { return piece_start_s_.back(); }
   std::size_t piece_count() const { return pieces_.size(); }
   const std::vector<Knot>& knots() const { return knots_; }

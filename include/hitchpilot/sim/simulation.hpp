@@ -43,6 +43,8 @@ struct RunSummary {
   bool jackknifed = false;
   double sim_time_s = 0.0;
   int corrections = 0;
+  /// Approaches of the end retried (TrackingParams::end_retries).
+  int end_retries = 0;
   ErrorStats lateral_error, heading_error;
   Percentiles step_time_us;
   std::string end_reason;  ///< "reached_end", "duration", "jackknife", or a controller status.

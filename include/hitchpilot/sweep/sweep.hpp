@@ -220,6 +220,7 @@ struct SweepRow {
   bool reached_end = false, jackknifed = false;
   std::string end_reason;  ///< As in summary.json; "setup-error" when the run could not be built.
   int corrections = 0;
+  int end_retries = 0;
   double sim_time_s = 0.0, end_distance_m = 0.0;
   ErrorStats lateral_error, heading_error;
 };

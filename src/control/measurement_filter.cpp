@@ -1,0 +1,44 @@
+#include "hitchpilot/control/measurement_filter.hpp"
+
+#include <cmath>
+
+#include "hitchpilot/core/pose.hpp"
+#include "hitchpilot/vehicle/kinematic_model.hpp"
+
+namespace hitchpilot {
+
+void MeasurementFilter::reset(const Measurement& m) {
+  started_ = true;
+  last_time_s_ = m.time_s;
+  last_speed_mps_ = m.speed_mps;
+  last_steer_rad_ = m.steer_rad;
+  estimate_ = m.state;
+}
+
+Measurement MeasurementFilter::update(const Measurement& m) {
+  const double dt = m.time_s - last_time_s_;
+  if (gain_ >= 1.0 || !started_ || !(dt > 0.0) || dt > 0.5) {
+    reset(m);
+    return m;
+  }
+  // Predict over the period with what the vehicle did during it: the speed
+  // and steering measured at its start.
+  const double kappa = std::tan(last_steer_rad_) / g_.tractor_wheelbase_m;
+  const VehicleState predicted = euler_step(g_, estimate_, last_speed_mps_, kappa, dt);
+  // Written from the measurement, so angles stay on its branch (a heading
+  // that counts whole turns keeps counting them).
+  const VehicleState& z = m.state;
+  const double keep = 1.0 - gain_;
+  estimate_.x_m = z.x_m + keep * (predicted.x_m - z.x_m);
+  estimate_.y_m = z.y_m + keep * (predicted.y_m - z.y_m);
+  estimate_.heading_rad = z.heading_rad + keep * wrap_angle(predicted.heading_rad - z.heading_rad);
+  estimate_.articulation_rad = z.articulation_rad + keep * wrap_angle(predicted.articulation_rad - z.articulation_rad);
+  last_time_s_ = m.time_s;
+  last_speed_mps_ = m.speed_mps;
+  last_steer_rad_ = m.steer_rad;
+  Measurement out = m;
+  out.state = estimate_;
+  return out;
+}
+
+}  // namespace hitchpilot
