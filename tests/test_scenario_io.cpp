@@ -137,7 +137,13 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"anticipation", 0.5},
                      {"prediction_integrator", "rk4"},
                      {"overshoot_tolerance", 0.04},
-                     {"end_settle", 0.2}};
+                     {"end_settle", 0.2},
+                     {"end_retries", 3},
+                     {"end_tolerance", 0.08},
+                     {"retry_distance", 12.5},
+                     {"measurement_filter_gain", 0.4},
+                     {"reverse_horizon", 1.3},
+                     {"hitch_transient", false}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -163,6 +169,12 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_EQ(p.prediction_integrator, "rk4");
   EXPECT_DOUBLE_EQ(p.tracking.overshoot_tolerance_m, 0.04);
   EXPECT_DOUBLE_EQ(p.tracking.end_settle_s, 0.2);
+  EXPECT_EQ(p.tracking.end_retries, 3);
+  EXPECT_DOUBLE_EQ(p.tracking.end_tolerance_m, 0.08);
+  EXPECT_DOUBLE_EQ(*p.tracking.retry_distance_m, 12.5);
+  EXPECT_DOUBLE_EQ(p.tracking.measurement_filter_gain, 0.4);
+  EXPECT_DOUBLE_EQ(*p.reverse_horizon_m, 1.3);
+  EXPECT_FALSE(p.hitch_transient);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
   EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);
@@ -393,6 +405,19 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.prediction_integrator"},
       {"bad_overshoot", [](json& j) { j["controller"] = {{"overshoot_tolerance", 0.001}}; },
        "controller.overshoot_tolerance"},
+      {"negative_retries", [](json& j) { j["controller"] = {{"end_retries", -1}}; }, "controller.end_retries"},
+      {"fractional_retries", [](json& j) { j["controller"] = {{"end_retries", 1.5}}; }, "controller.end_retries"},
+      {"zero_end_tolerance", [](json& j) { j["controller"] = {{"end_tolerance", 0.0}}; }, "controller.end_tolerance"},
+      {"negative_retry_distance", [](json& j) { j["controller"] = {{"retry_distance", -3.0}}; },
+       "controller.retry_distance"},
+      {"filter_gain_zero", [](json& j) { j["controller"] = {{"measurement_filter_gain", 0.0}}; },
+       "controller.measurement_filter_gain"},
+      {"filter_gain_above_one", [](json& j) { j["controller"] = {{"measurement_filter_gain", 1.5}}; },
+       "controller.measurement_filter_gain"},
+      {"reverse_horizon_string", [](json& j) { j["controller"] = {{"reverse_horizon", "long"}}; },
+       "controller.reverse_horizon"},
+      {"transient_not_bool", [](json& j) { j["controller"] = {{"hitch_transient", 1}}; },
+       "controller.hitch_transient"},
       {"negative_max_accel", [](json& j) { j["controller"] = {{"max_accel", -1.0}}; }, "controller.max_accel"},
       {"zero_max_decel", [](json& j) { j["controller"] = {{"max_decel", 0.0}}; }, "controller.max_decel"},
       {"correction_fraction_above_one", [](json& j) { j["controller"] = {{"correction_speed_fraction", 1.5}}; },
