@@ -428,3 +428,173 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
     EXPECT_FALSE(with.summary.jackknifed);
   }
 }
+
+// --- end retries (TrackingParams::end_retries)
+
+namespace {
+
+// A short reversing line started 0.6 m off: too short for the law to settle,
+// so one approach stops 6 cm beside the end point.
+Scenario short_dock(int retries) {
+  Scenario sc;
+  sc.name = "short-dock";
+  sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}}}};
+  sc.start.reference = StartSpec::Reference::kTrailer;
+  sc.start.pose = {0.0, 0.6, 0.0};
+  sc.duration_s = 200.0;
+  sc.predictive.tracking.end_retries = retries;
+  return sc;
+}
+
+}  // namespace
+
+TEST(EndRetry, AMissedDockIsApproachedAgainUntilWithinTolerance) {
+  const RunResult once = run_scenario(short_dock(0));
+  ASSERT_TRUE(once.summary.reached_end);
+  ASSERT_GT(once.summary.end_distance_m, 0.05) << "the scenario must miss on one approach";
+  EXPECT_EQ(once.summary.end_retries, 0);
+
+  const RunResult again = run_scenario(short_dock(2));
+  ASSERT_TRUE(again.summary.reached_end);
+  EXPECT_FALSE(again.summary.jackknifed);
+  EXPECT_GE(again.summary.end_retries, 1);
+  EXPECT_LE(again.summary.end_distance_m, 0.05);
+  // The retry pulls away forward along the same segment, staying on it, and
+  // comes back in reverse.
+  bool pulled_away = false, came_back = false;
+  double worst_during_retry = 0.0;
+  for (const TraceRow& r : again.trace) {
+    if (r.t_s <= once.summary.sim_time_s) continue;
+    EXPECT_EQ(r.segment, 0u);
+    if (r.speed_mps > 0.1) pulled_away = true;
+    if (pulled_away && r.speed_mps < -0.1) came_back = true;
+    worst_during_retry = std::max(worst_during_retry, std::abs(r.lateral_error_m));
+  }
+  EXPECT_TRUE(pulled_away);
+  EXPECT_TRUE(came_back);
+  EXPECT_LT(worst_during_retry, 0.15);
+}
+
+TEST(EndRetry, ANoisySensorDoesNotAcceptAStopOutsideTheTolerance) {
+  // With a 2 cm / 0.5 deg sensor the trailer axle's measured position scatters
+  // by several centimetres; the stop must be judged on the truth's side:
+  // every run that finishes is within the tolerance in truth.
+  int finished = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    Scenario sc = short_dock(3);
+    sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-16, 0, 0, 0}}}};
+    sc.start.pose = {0.0, 0.4, 0.0};
+    sc.measurement.position_noise_m = 0.02;
+    sc.measurement.heading_noise_rad = 0.0087;
+    sc.measurement.articulation_noise_rad = 0.0087;
+    sc.measurement.seed = seed;
+    const RunSummary r = run_scenario(sc).summary;
+    EXPECT_FALSE(r.jackknifed) << "seed " << seed;
+    if (r.end_reason != "reached_end") continue;
+    ++finished;
+    EXPECT_LE(r.end_distance_m, sc.predictive.tracking.end_tolerance_m) << "seed " << seed;
+  }
+  EXPECT_GE(finished, 7);
+}
+
+TEST(EndRetry, RefusesUnusableParameters) {
+  const Path path({{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}}}});
+  for (auto bad : std::vector<void (*)(TrackingParams&)>{
+           [](TrackingParams& t) { t.end_retries = -1; }, [](TrackingParams& t) { t.end_retries = 11; },
+           [](TrackingParams& t) { t.end_tolerance_m = 0.0; }, [](TrackingParams& t) { t.retry_distance_m = -1.0; },
+           [](TrackingParams& t) { t.measurement_filter_gain = 0.0; }}) {
+    PredictiveParams p;
+    bad(p.tracking);
+    EXPECT_THROW(PredictiveTrailerController(VehicleGeometry{}, path, p), std::invalid_argument);
+  }
+}
+
+// --- the hitch offset's transient (lateral/anticipation.hpp)
+
+TEST(HitchTransient, IsTheSteadyStateOnACircleAndForAnAxleHitch) {
+  const std::vector<double> circle(200, 0.04), bend = [] {
+    std::vector<double> k(200);
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] = 0.05 * std::sin(0.05 * static_cast<double>(i));
+    return k;
+  }();
+  VehicleGeometry off_axle;
+  off_axle.hitch_offset_m = 0.9;
+  VehicleGeometry on_axle;
+  on_axle.hitch_offset_m = 0.0;
+  for (double gear : {1.0, -1.0}) {
+    const std::vector<double> a = path_articulation_profile(off_axle, circle, 0.1, gear);
+    for (double phi : a) EXPECT_NEAR(phi, steady_state_articulation(off_axle, 0.04), 1e-9);
+    const std::vector<double> b = path_articulation_profile(on_axle, bend, 0.1, gear);
+    for (std::size_t i = 0; i < bend.size(); ++i)
+      EXPECT_NEAR(b[i], steady_state_articulation(on_axle, bend[i]), 1e-12);
+  }
+}
+
+TEST(HitchTransient, DrivingTheModelWithTheProfileKeepsTheTrailerOnThePath) {
+  // Independent of the profile's derivation: take its articulation phi(s),
+  // ask the model's own articulation equation for the tractor curvature that
+  // produces dphi/ds, drive the model with it (RK4) and watch the trailer
+  // axle. It stays on the S-bend; with the steady state in place of the
+  // profile it does not. Forward with M < 0 is the profile's stable side, so
+  // an open-loop drive does not diverge.
+  VehicleGeometry g;
+  g.hitch_offset_m = -0.8;
+  g.trailer_wheelbase_m = 5.0;
+  const double step = 0.05;
+  const std::size_t n = 1200;  // 60 m
+  std::vector<double> kb(n);
+  for (std::size_t i = 0; i < n; ++i) kb[i] = 0.06 * std::sin(2.0 * kPi * static_cast<double>(i) * step / 30.0);
+  const std::vector<double> exact = path_articulation_profile(g, kb, step, 1.0);
+  std::vector<double> steady(n);
+  for (std::size_t i = 0; i < n; ++i) steady[i] = steady_state_articulation(g, kb[i]);
+
+  auto worst_heading_drift = [&](const std::vector<double>& phi) {
+    // The trailer's heading after travelling s is the integral of kb: compare.
+    VehicleState x{0.0, 0.0, phi[0], phi[0]};  // trailer heading 0
+    double trailer_s = 0.0, path_heading = 0.0, worst = 0.0;
+    const double dt = 0.005, v = 1.0;
+    while (trailer_s < (n - 2) * step) {
+      const double f = trailer_s / step;
+      const auto i = static_cast<std::size_t>(f);
+      const double slope = (phi[i + 1] - phi[i]) / step;
+      const double p = x.articulation_rad;
+      const double L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
+      // dphi/dt = v (k1 (1 + M/L2 cos p) - sin p / L2) = slope * trailer speed, solved for k1
+      // (trailer speed v (cos p + M k1 sin p) is linear in k1 too).
+      const double k1 = (slope * std::cos(p) + std::sin(p) / L2) / (1.0 + (M / L2) * std::cos(p) - slope * M * std::sin(p));
+      const double trailer_speed = v * (std::cos(p) + M * k1 * std::sin(p));
+      x = rk4_step(g, x, v, k1, dt);
+      const double k_here = kb[i] + (f - static_cast<double>(i)) * (kb[i + 1] - kb[i]);
+      path_heading += k_here * trailer_speed * dt;
+      trailer_s += trailer_speed * dt;
+      worst = std::max(worst, std::abs(wrap_angle(x.trailer_heading() - path_heading)));
+    }
+    return worst;
+  };
+  const double with_profile = worst_heading_drift(exact), with_steady = worst_heading_drift(steady);
+  EXPECT_LT(with_profile, 2e-3);
+  EXPECT_GT(with_steady, 5.0 * with_profile);
+}
+
+TEST(HitchTransient, AnOffAxleHitchTracksACurvingPathCloser) {
+  // Closed loop, forward and reversing, on an S-bend with a hitch 0.9 m
+  // behind the axle: the transient feed-forward leaves a much smaller error
+  // (measured: 4 against 50 mm rms forward, 13 against 64 reversing).
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    Scenario sc;
+    sc.name = "s-bend";
+    sc.vehicle.hitch_offset_m = 0.9;
+    const double m = dir == Direction::kForward ? 1.0 : -1.0;
+    // Within the controller's reach (no feasibility warning): beyond it the
+    // articulation limit clips the profile and the comparison says little.
+    sc.path = {{dir, {{0, 0, 0, 0}, {m * 15, 2, 0.25, 0}, {m * 30, 0, -0.25, 0}, {m * 45, -2, 0, 0}, {m * 60, -2, 0, 0}}}};
+    sc.duration_s = 200.0;
+    sc.predictive.tracking.end_retries = 0;
+    Scenario plain = sc;
+    plain.predictive.hitch_transient = false;
+    const RunSummary a = run_scenario(sc).summary, b = run_scenario(plain).summary;
+    ASSERT_TRUE(a.reached_end) << to_string(dir);
+    ASSERT_TRUE(b.reached_end) << to_string(dir);
+    EXPECT_LT(a.lateral_error.rms, 0.5 * b.lateral_error.rms) << to_string(dir);
+  }
+}

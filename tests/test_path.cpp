@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "hitchpilot/path/path.hpp"
@@ -217,4 +218,23 @@ TEST(PathProgress, MovesAcrossACuspWithoutConfusion) {
   EXPECT_NEAR(progress.projection().s_m, 0.0, 1e-9);
   EXPECT_NEAR(progress.update({7.0, 0.3}, 0.0).s_m, 3.0, 1e-9);
   EXPECT_NEAR(progress.projection().lateral_error_m, -0.3, 1e-9);  // travel faces -x
+}
+
+TEST(Reversed, IsTheSameCurveDrivenTheOtherWay) {
+  // An S with uneven knots and non-zero knot curvature, in both gears.
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    const double m = dir == Direction::kForward ? 1.0 : -1.0;
+    const SegmentSpec spec{dir, {{0, 0, 0, 0.02}, {m * 9, 2, 0.3, 0.01}, {m * 20, 1, -0.25, -0.03}, {m * 26, -1, 0, 0}}};
+    const PathSegment a(spec, "a"), b(reversed(spec), "b");
+    EXPECT_NE(a.direction(), b.direction());
+    ASSERT_NEAR(a.length_m(), b.length_m(), 1e-9);
+    const double L = a.length_m();
+    for (double s = 0.0; s <= L; s += 0.41) {
+      const Projection p = a.at(s), q = b.at(std::min(L - s, b.length_m()));  // L may round past b's end
+      EXPECT_NEAR(p.point.x, q.point.x, 1e-7) << "s=" << s;
+      EXPECT_NEAR(p.point.y, q.point.y, 1e-7) << "s=" << s;
+      EXPECT_NEAR(wrap_angle(p.heading_rad - q.heading_rad), 0.0, 1e-7) << "s=" << s;
+      EXPECT_NEAR(p.curvature_per_m, -q.curvature_per_m, 1e-6) << "s=" << s;
+    }
+  }
 }

@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
+#include "hitchpilot/control/measurement_filter.hpp"
 #include "hitchpilot/plant/plant.hpp"
 #include "hitchpilot/vehicle/kinematic_model.hpp"
 #include "hitchpilot/vehicle/steering_actuator.hpp"
@@ -176,4 +179,65 @@ TEST(KinematicPlant, FollowsCommandsWithinActuatorLimits) {
   plant.advance({0.0, 1.0}, 10.0);
   EXPECT_NEAR(plant.state().x_m, 10.0, 1e-9);
   EXPECT_NEAR(plant.state().y_m, 0.0, 1e-12);
+}
+
+// --- the controller's measurement filter (control/measurement_filter.hpp)
+
+namespace {
+Measurement on_arc(double t, double v, double steer, const VehicleGeometry& g) {
+  // The model's own motion at constant speed and steering, finely integrated.
+  const double k = std::tan(steer) / g.tractor_wheelbase_m;
+  VehicleState x{0.0, 0.0, 0.0, 0.0};
+  const double dt = 0.001;
+  for (double s = 0.0; s + 1e-12 < t; s += dt) x = rk4_step(g, x, v, k, dt);
+  return {t, x, v, steer};
+}
+}  // namespace
+
+TEST(MeasurementFilter, PassesMotionTheModelExplainsAndAveragesNoise) {
+  const VehicleGeometry g;
+  MeasurementFilter f(g, 0.15);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  double raw_sq = 0.0, filtered_sq = 0.0, clean_worst = 0.0;
+  MeasurementFilter clean(g, 0.15);
+  int n = 0;
+  for (int k = 0; k <= 500; ++k) {
+    const Measurement truth = on_arc(0.02 * k, 1.0, 0.2, g);
+    const Measurement c = clean.update(truth);
+    clean_worst = std::max({clean_worst, std::abs(c.state.x_m - truth.state.x_m), std::abs(c.state.y_m - truth.state.y_m),
+                            std::abs(c.state.heading_rad - truth.state.heading_rad),
+                            std::abs(c.state.articulation_rad - truth.state.articulation_rad)});
+    Measurement z = truth;
+    z.state.heading_rad += noise(rng);
+    const Measurement e = f.update(z);
+    if (k > 50) {
+      raw_sq += std::pow(z.state.heading_rad - truth.state.heading_rad, 2);
+      filtered_sq += std::pow(e.state.heading_rad - truth.state.heading_rad, 2);
+      ++n;
+    }
+  }
+  // Euler over 20 ms against the true motion: micrometres, no lag.
+  EXPECT_LT(clean_worst, 1e-4);
+  // White noise through a first-order filter of gain a keeps a / (2 - a) of
+  // its variance (0.081 at 0.15): the std at least halves.
+  EXPECT_LT(std::sqrt(filtered_sq / n), 0.5 * std::sqrt(raw_sq / n));
+}
+
+TEST(MeasurementFilter, FollowsAJumpAndGainOnePassesThrough) {
+  const VehicleGeometry g;
+  MeasurementFilter f(g, 0.15), identity(g, 1.0);
+  Measurement m{0.0, {0.0, 0.0, 0.0, 0.0}, 0.0, 0.0};
+  f.update(m);
+  m.state.y_m = 0.3;  // pushed sideways while standing
+  Measurement e;
+  for (int k = 1; k <= 50; ++k) {
+    m.time_s = 0.02 * k;
+    e = f.update(m);
+    if (k == 1) EXPECT_NEAR(e.state.y_m, 0.045, 1e-12);  // one gain's share
+  }
+  EXPECT_NEAR(e.state.y_m, 0.3, 1e-3);  // 1 s later: (0.85)^50 of it left
+  m.state.heading_rad = 7.0;            // a heading that counts turns stays on its branch
+  m.time_s = 2.0;
+  EXPECT_EQ(identity.update(m).state.heading_rad, 7.0);
 }
