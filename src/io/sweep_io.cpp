@@ -1,6 +1,7 @@
 #include "hitchpilot/io/sweep_io.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -98,7 +99,7 @@ class SpecParser {
     if (!doc.is_object()) fail("json", "a sweep spec must be a JSON object");
     if (runs_override) doc["runs"] = *runs_override;
     allow(doc, "", {"name", "description", "seed", "runs", "controllers", "plants", "paths", "vehicle", "start",
-                    "speed", "measurement", "disturbance", "duration"});
+                    "speed", "measurement", "disturbance", "duration", "controller"});
     SweepInput in;
     SweepSpec& s = in.spec;
     s.name = string(required(doc, "", "name"), "name");
@@ -153,6 +154,7 @@ class SpecParser {
       if (auto t = range(v, "disturbance", "time_fraction")) s.disturbance_time_fraction = *t;
       if (!s.push_m && !s.kick_rad) fail("disturbance", "needs \"push\" (m) or \"kick\" (rad)");
     }
+    if (doc.contains("controller")) controller(doc["controller"], in);
     if (doc.contains("duration")) {
       const json& v = doc["duration"];
       allow(v, "duration", {"factor", "per_stop"});
@@ -253,6 +255,41 @@ class SpecParser {
     if (r && r->max > max) fail(field, std::string("must be at most ") + limit + " (the scenario format's limit)");
   }
   void check_max(const Range& r, const std::string& field, double max) const { check_max(std::optional<Range>(r), field, max); }
+
+  // Controller parameters for every sample of a random-path sweep, read by
+  // the scenario parser itself so they mean and are checked exactly as in a
+  // scenario file's "controller" object.
+  void controller(const json& c, SweepInput& in) const {
+    if (!in.spec.scenarios.empty())
+      fail("controller", "applies to random paths only; base scenarios carry their own controller parameters");
+    if (!c.is_object()) fail("controller", "must be an object of controller parameters");
+    if (c.contains("name")) fail("controller.name", "the controllers are named in \"controllers\"");
+    const Scenario& base = in.spec.random_base;
+    const VehicleGeometry& g = base.vehicle;
+    const json probe = {{"name", "sweep-controller"},
+                        {"vehicle",
+                         {{"tractor_wheelbase", g.tractor_wheelbase_m},
+                          {"trailer_wheelbase", g.trailer_wheelbase_m},
+                          {"hitch_offset", g.hitch_offset_m},
+                          {"max_steer", g.max_steer_rad},
+                          {"max_steer_rate", g.max_steer_rate_radps}}},
+                        {"path", json::array({{{"direction", "forward"},
+                                               {"knots", json::array({json::array({0, 0, 0, 0}),
+                                                                      json::array({10, 0, 0, 0})})}}})},
+                        {"start", {{"trailer", json::array({0, 0, 0})}, {"articulation", 0}}},
+                        {"speed", base.speed_mps},
+                        {"duration", 60},
+                        {"controller", c}};
+    try {
+      const Scenario sc = parse_scenario(probe.dump(), source_);
+      in.spec.random_base.predictive = sc.predictive;
+      in.spec.random_base.baseline = sc.baseline;
+    } catch (const ScenarioError& e) {
+      // The field as the scenario parser names it ("controller.horizon").
+      fail(e.field(), e.what() + std::min(std::strlen(e.what()), source_.size() + e.field().size() + 4));
+    }
+    in.controller_json = c.dump();
+  }
 
   void paths(const json& j, SweepInput& in) const {
     if (!j.is_object()) fail("paths", "must be an object with \"source\": \"random\" or \"scenarios\"");
@@ -687,6 +724,7 @@ std::string sample_scenario_json(const SweepInput& in, const SweepSample& sample
   const Scenario& sc = sample.scenario;
   const bool random = in.spec.scenarios.empty();
   json doc = json::object();
+  if (random && !in.controller_json.empty()) doc["controller"] = json::parse(in.controller_json);
   if (!random) {
     // The base file keeps what the sweep does not sample (controller and plant
     // parameters, control point, control period) exactly as it was written.

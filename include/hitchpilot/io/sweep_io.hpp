@@ -45,6 +45,8 @@ struct SweepInput {
   /// check for merging shards, not a cryptographic one).
   std::string spec_hash;
   std::vector<std::string> scenario_texts;  ///< Base scenario files as read, in spec order.
+  /// The spec's "controller" object (random paths), as JSON text; empty when absent.
+  std::string controller_json;
 };
 
 /// Parses and validates a spec. Scenario paths are relative to `base_dir`
