@@ -8,6 +8,11 @@
 namespace hitchpilot {
 
 PredictedState KinematicPrediction::step(const PredictedState& x, double cmd, double v, double dt) const {
+  return step(x, body_trig(x.vehicle), cmd, v, dt);
+}
+
+PredictedState KinematicPrediction::step(const PredictedState& x, const BodyTrig& trig, double cmd, double v,
+                                         double dt) const {
   PredictedState out = x;
   // Rate-limited, the steering ramps over the step; holding the mean of the
   // ramp is accurate to the order a prediction step needs.
@@ -15,20 +20,54 @@ PredictedState KinematicPrediction::step(const PredictedState& x, double cmd, do
   const double held = rate_limited_ ? 0.5 * (x.steer_rad + end) : end;
   const double kappa = std::tan(held) / g_.tractor_wheelbase_m;
   out.vehicle = integrator_ == Integrator::kRk4 ? rk4_step(g_, x.vehicle, v, kappa, dt)
-                                                : euler_step(g_, x.vehicle, v, kappa, dt);
+                                                : euler_step(g_, x.vehicle, trig, v, kappa, dt);
   out.steer_rad = end;
+  return out;
+}
+
+PredictedState KinematicPrediction::step_at_curvature(const PredictedState& x, const BodyTrig& trig,
+                                                     double steer, double kappa, double v, double dt) const {
+  PredictedState out = x;
+  out.vehicle = integrator_ == Integrator::kRk4 ? rk4_step(g_, x.vehicle, v, kappa, dt)
+                                                : euler_step(g_, x.vehicle, trig, v, kappa, dt);
+  out.steer_rad = steer;
   return out;
 }
 
 double ClosedFormMinimiser::solve(const PredictionModel&, const PredictedState& x, double phi_des,
                                   double v, double dt) const {
+  return solve(x, body_trig(x.vehicle), phi_des, v, dt);
+}
+
+double ClosedFormMinimiser::solve(const PredictedState& x, const BodyTrig& trig, double phi_des, double v,
+                                  double dt) const {
   const double L2 = g_.trailer_wheelbase_m;
   const double phi = x.vehicle.articulation_rad;
   const double vdt = v * dt;
   if (std::abs(vdt) < 1e-9) return x.steer_rad;  // standing still: any angle is as good, keep it
-  const double gain = 1.0 + (g_.hitch_offset_m / L2) * std::cos(phi);
-  const double kappa = ((phi_des - phi) / vdt + std::sin(phi) / L2) / gain;
+  const double gain = 1.0 + (g_.hitch_offset_m / L2) * trig.cos_articulation;
+  const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
   return clamp_abs(std::atan(kappa * g_.tractor_wheelbase_m), g_.max_steer_rad);
+}
+
+ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const PredictedState& x,
+                                                                        const BodyTrig& trig, double phi_des,
+                                                                        double v, double dt) const {
+  const double L1 = g_.tractor_wheelbase_m, L2 = g_.trailer_wheelbase_m;
+  const double phi = x.vehicle.articulation_rad;
+  const double vdt = v * dt;
+  if (std::abs(vdt) < 1e-9) {
+    const double steer = x.steer_rad;  // as solve(); the model saturates it
+    return {steer, std::tan(clamp_abs(steer, g_.max_steer_rad)) / L1};
+  }
+  // The same arithmetic as solve(). The next predicted state needs only the
+  // curvature: unsaturated, it is kappa, and the atan leaves the chain of
+  // dependent operations from one predicted step to the next.
+  const double gain = 1.0 + (g_.hitch_offset_m / L2) * trig.cos_articulation;
+  const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
+  const double raw = std::atan(kappa * L1);
+  const double steer = clamp_abs(raw, g_.max_steer_rad);
+  return {steer, steer == raw ? kappa : std::tan(steer) / L1};
 }
 
 double CandidateSearchMinimiser::solve(const PredictionModel& model, const PredictedState& x,
@@ -67,7 +106,13 @@ double CandidateSearchMinimiser::solve(const PredictionModel& model, const Predi
 PredictiveSteering::PredictiveSteering(const VehicleGeometry& g, const TrailerLateralStage& stage,
                                        const PredictionModel& model, const SteeringMinimiser& minimiser,
                                        ControlPointModel control_point)
-    : g_(g), stage_(&stage), model_(&model), minimiser_(&minimiser), cp_(control_point) {}
+    : g_(g),
+      stage_(&stage),
+      model_(&model),
+      minimiser_(&minimiser),
+      cp_(control_point),
+      kinematic_(dynamic_cast<const KinematicPrediction*>(&model)),
+      closed_form_(dynamic_cast<const ClosedFormMinimiser*>(&minimiser)) {}
 
 PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const PathSegment& segment,
                                               const PathCursor& cursor0, double travel_sign,
@@ -78,14 +123,26 @@ PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const Pa
   PredictiveResult out;
   double sum = 0.0;
   for (int k = 0; k < h.steps; ++k) {
-    const Pose2 cp = trailer_point_pose(g_, x.vehicle, cp_.offset_m);
+    const BodyTrig trig = body_trig(x.vehicle);
+    const Pose2 cp = trailer_point_pose(g_, x.vehicle, trig, cp_.offset_m);
     const Projection proj = segment.project_near(cp.position(), cp.heading_rad, cursor);
     cursor = proj.cursor;
     const double phi_des =
         stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m, anticipation});
     if (k == 0) out.first_phi_des_rad = phi_des;
-    const double steer = minimiser_->solve(*model_, x, phi_des, speed_mps, h.step_s);
-    x = model_->step(x, steer, speed_mps, h.step_s);
+    double steer;
+    if (closed_form_ && kinematic_ && !kinematic_->rate_limited()) {
+      // The defaults: the model steps with the curvature the minimiser solved for.
+      const ClosedFormMinimiser::Solution sol =
+          closed_form_->solve_with_curvature(x, trig, phi_des, speed_mps, h.step_s);
+      steer = sol.steer_rad;
+      x = kinematic_->step_at_curvature(x, trig, sol.steer_rad, sol.curvature_per_m, speed_mps, h.step_s);
+    } else {
+      steer = closed_form_ ? closed_form_->solve(x, trig, phi_des, speed_mps, h.step_s)
+                           : minimiser_->solve(*model_, x, phi_des, speed_mps, h.step_s);
+      x = kinematic_ ? kinematic_->step(x, trig, steer, speed_mps, h.step_s)
+                     : model_->step(x, steer, speed_mps, h.step_s);
+    }
     sum += steer;
   }
   if (h.averaging == Averaging::kMean) {

@@ -16,14 +16,18 @@ double RearWheelFeedbackLaw::travel_curvature(const LateralInput& in) const {
       in.anticipation ? in.anticipation->curvature_at(in.at_point.s_m) : in.at_point.curvature_per_m;
   // Near the centre of curvature the feed-forward term diverges: keep it bounded.
   const double denom = std::max(1.0 - kp * e, 0.2);
-  const double feed_forward = kp * std::cos(th) / denom;
+  // feed_forward is written out in each branch: computed before them, its
+  // cos(th) is fused with the sin(th) below into a sincos, which costs the
+  // default (approach-angle) branch more than the cos alone.
   if (approach_max_rad_ <= 0.0) {
+    const double feed_forward = kp * std::cos(th) / denom;
     const double sinc = std::abs(th) < 1e-6 ? 1.0 : std::sin(th) / th;
     return feed_forward - k_th_ * th - k_e_ * sinc * e;
   }
   // The same linearisation written as a heading target, -k_e e / k_th near
   // the path, saturated at the approach angle: far from the path the law
   // asks for a steady approach rather than a heading it would overshoot.
+  const double feed_forward = kp * std::cos(th) / denom;
   const double slope = k_e_ / k_th_;
   const double th_ref = -approach_max_rad_ * std::tanh(slope * e / approach_max_rad_);
   return feed_forward - k_th_ * (th - th_ref);

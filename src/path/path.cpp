@@ -146,7 +146,7 @@ Projection PathSegment::make_projection(const PathCursor& c, Vec2 point, double 
     const QuinticHermite& q = pieces_[c.piece];
     const Vec2 d = q.d1(c.u), a = q.d2(c.u);
     const double speed = std::max(norm(d), kMinParametricSpeed);
-    t = unit_tangent(q, c.u);
+    t = (1.0 / speed) * d;  // unit_tangent(q, c.u), without evaluating d1 again
     r.point = q.position(c.u);
     r.curvature_per_m = cross(d, a) / (speed * speed * speed);
     r.s_m = piece_start_s_[c.piece] + piece_arc_length(c.piece, c.u);

@@ -4,15 +4,7 @@
 
 namespace hitchpilot {
 
-double articulation_rate(const VehicleGeometry& g, double phi, double v, double kappa) {
-  const double L2 = g.trailer_wheelbase_m;
-  return v * (kappa * (1.0 + (g.hitch_offset_m / L2) * std::cos(phi)) - std::sin(phi) / L2);
-}
-
-StateRate kinematic_rate(const VehicleGeometry& g, const VehicleState& s, double v, double kappa) {
-  return {v * std::cos(s.heading_rad), v * std::sin(s.heading_rad), v * kappa,
-          articulation_rate(g, s.articulation_rad, v, kappa)};
-}
+// articulation_rate(), kinematic_rate() and euler_step() are inline in the header.
 
 namespace {
 VehicleState advance(const VehicleState& s, const StateRate& r, double h) {
@@ -20,11 +12,6 @@ VehicleState advance(const VehicleState& s, const StateRate& r, double h) {
           s.articulation_rad + h * r.darticulation};
 }
 }  // namespace
-
-VehicleState euler_step(const VehicleGeometry& g, const VehicleState& s, double v, double kappa,
-                        double dt) {
-  return advance(s, kinematic_rate(g, s, v, kappa), dt);
-}
 
 VehicleState rk4_step(const VehicleGeometry& g, const VehicleState& s, double v, double kappa,
                       double dt) {
@@ -59,15 +46,6 @@ Pose2 trailer_axle_pose(const VehicleGeometry& g, const VehicleState& s) {
 Pose2 tractor_front_axle_pose(const VehicleGeometry& g, const VehicleState& s) {
   return {s.x_m + g.tractor_wheelbase_m * std::cos(s.heading_rad),
           s.y_m + g.tractor_wheelbase_m * std::sin(s.heading_rad), s.heading_rad};
-}
-
-Pose2 trailer_point_pose(const VehicleGeometry& g, const VehicleState& s, double offset_m) {
-  // Called at every predicted step: one sine and cosine per body, not three.
-  const double th2 = s.trailer_heading();
-  const double c1 = std::cos(s.heading_rad), s1 = std::sin(s.heading_rad);
-  const double c2 = std::cos(th2), s2 = std::sin(th2);
-  const double along = offset_m - g.trailer_wheelbase_m;
-  return {s.x_m - g.hitch_offset_m * c1 + along * c2, s.y_m - g.hitch_offset_m * s1 + along * s2, th2};
 }
 
 VehicleState state_from_trailer(const VehicleGeometry& g, const Pose2& trailer, double phi) {

@@ -37,6 +37,16 @@ class KinematicPrediction final : public PredictionModel {
   std::string_view name() const override { return rate_limited_ ? "kinematic-rate-limited" : "kinematic"; }
   PredictedState step(const PredictedState& x, double steer_command_rad, double speed_mps,
                       double dt_s) const override;
+  /// The same step, given trig = body_trig(x.vehicle) (which the Euler step
+  /// reuses rather than computing again); bit-for-bit the result of step().
+  PredictedState step(const PredictedState& x, const BodyTrig& trig, double steer_command_rad,
+                      double speed_mps, double dt_s) const;
+  /// The same step for a command within the saturation whose curvature
+  /// tan(steer)/L1 the caller already has (then no tan is computed). Without
+  /// the rate limit only: with it the steering held is not the command.
+  PredictedState step_at_curvature(const PredictedState& x, const BodyTrig& trig, double steer_rad,
+                                   double curvature_per_m, double speed_mps, double dt_s) const;
+  bool rate_limited() const { return rate_limited_; }
   const VehicleGeometry& geometry() const { return g_; }
 
  private:
@@ -64,6 +74,18 @@ class ClosedFormMinimiser final : public SteeringMinimiser {
   std::string_view name() const override { return "closed-form"; }
   double solve(const PredictionModel& model, const PredictedState& x, double phi_des_rad,
                double speed_mps, double dt_s) const override;
+  /// The same, given trig = body_trig(x.vehicle); bit-for-bit the result of solve().
+  double solve(const PredictedState& x, const BodyTrig& trig, double phi_des_rad, double speed_mps,
+               double dt_s) const;
+  /// solve()'s steering angle and the tractor curvature it steers, tan(steer)/L1.
+  struct Solution {
+    double steer_rad = 0.0;
+    double curvature_per_m = 0.0;
+  };
+  /// Where the angle is not saturated that curvature is the one solved for,
+  /// so the caller needs no tan(atan(.)) (equal up to rounding).
+  Solution solve_with_curvature(const PredictedState& x, const BodyTrig& trig, double phi_des_rad,
+                                double speed_mps, double dt_s) const;
 
  private:
   VehicleGeometry g_;
@@ -134,6 +156,11 @@ class PredictiveSteering {
   const PredictionModel* model_;
   const SteeringMinimiser* minimiser_;
   ControlPointModel cp_;
+  // The default parts, when they are the ones injected (else null): called
+  // directly, with the trig of each predicted state computed once and shared
+  // by the control point, the minimiser and the model step.
+  const KinematicPrediction* kinematic_ = nullptr;
+  const ClosedFormMinimiser* closed_form_ = nullptr;
 };
 
 }  // namespace hitchpilot
