@@ -31,8 +31,15 @@ PredictiveParams defaults_of(const Scenario& sc) {
 int main(int argc, char** argv) {
   const std::vector<Variant> variants = {
       {"defaults", [](Scenario&) {}},
-      {"no anticipation (paper's feed-forward)", [](Scenario& s) { s.predictive.anticipation = 0.0; }},
+      {"no anticipation (transient kept)", [](Scenario& s) { s.predictive.anticipation = 0.0; }},
       {"anticipation at half rate", [](Scenario& s) { s.predictive.anticipation = 0.5; }},
+      {"no hitch transient (steady state)", [](Scenario& s) { s.predictive.hitch_transient = false; }},
+      {"paper's feed-forward (neither)", [](Scenario& s) {
+         s.predictive.anticipation = 0.0;
+         s.predictive.hitch_transient = false;
+       }},
+      {"no measurement filter", [](Scenario& s) { s.predictive.tracking.measurement_filter_gain = 1.0; }},
+      {"no end retries", [](Scenario& s) { s.predictive.tracking.end_retries = 0; }},
       {"paper's gap (absolute)", [](Scenario& s) { s.predictive.correction_trigger = CorrectionTrigger::kAbsolute; }},
       {"no approach angle (Samson)", [](Scenario& s) { s.predictive.approach_angle_rad = 0.0; }},
       {"T_u = 0.8 limit", [](Scenario& s) {
