@@ -497,12 +497,38 @@ TEST(EndRetry, ANoisySensorDoesNotAcceptAStopOutsideTheTolerance) {
   EXPECT_GE(finished, 7);
 }
 
+TEST(EndRetry, ThePeersDoNotRetryUnlessAsked) {
+  // Their laws leave an offset at the end that a new approach repeats.
+  Scenario sc = short_dock(0);
+  sc.predictive.tracking.end_retries.reset();
+  EXPECT_EQ(run_scenario(sc, "pure-pursuit-trailer").summary.end_retries, 0);
+  EXPECT_GE(run_scenario(sc, "lombard2026").summary.end_retries, 1);
+  sc.predictive.tracking.end_retries = 1;
+  EXPECT_EQ(run_scenario(sc, "pure-pursuit-trailer").summary.end_retries, 1);
+}
+
+TEST(EndRetry, ResetAfterARetryStartsAfresh) {
+  // One controller, two closed loops: the second must repeat the first.
+  const Scenario sc = short_dock(2);
+  const Path path(sc.path);
+  auto controller = make_controller(sc, path, "");
+  auto plant_a = make_plant(sc, ""), plant_b = make_plant(sc, "");
+  const RunResult a = run_closed_loop(sc, path, *controller, *plant_a);
+  const RunResult b = run_closed_loop(sc, path, *controller, *plant_b);
+  ASSERT_GE(a.summary.end_retries, 1);
+  EXPECT_EQ(a.summary.end_retries, b.summary.end_retries);
+  EXPECT_EQ(a.summary.end_distance_m, b.summary.end_distance_m);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].segment, b.trace[i].segment) << i;
+}
+
 TEST(EndRetry, RefusesUnusableParameters) {
   const Path path({{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}}}});
   for (auto bad : std::vector<void (*)(TrackingParams&)>{
            [](TrackingParams& t) { t.end_retries = -1; }, [](TrackingParams& t) { t.end_retries = 11; },
            [](TrackingParams& t) { t.end_tolerance_m = 0.0; }, [](TrackingParams& t) { t.retry_distance_m = -1.0; },
-           [](TrackingParams& t) { t.measurement_filter_gain = 0.0; }}) {
+           [](TrackingParams& t) { t.measurement_filter_gain = 0.0; },
+           [](TrackingParams& t) { t.end_tolerance_m = 0.5 * t.speed.stop_tolerance_m; }}) {
     PredictiveParams p;
     bad(p.tracking);
     EXPECT_THROW(PredictiveTrailerController(VehicleGeometry{}, path, p), std::invalid_argument);
@@ -519,14 +545,23 @@ TEST(HitchTransient, IsTheSteadyStateOnACircleAndForAnAxleHitch) {
   }();
   VehicleGeometry off_axle;
   off_axle.hitch_offset_m = 0.9;
-  VehicleGeometry on_axle;
-  on_axle.hitch_offset_m = 0.0;
+  VehicleGeometry on_axle, barely_off;
+  on_axle.hitch_offset_m = 0.01;  // below kMinTransientHitchOffsetM
+  barely_off.hitch_offset_m = 0.03;
   for (double gear : {1.0, -1.0}) {
     const std::vector<double> a = path_articulation_profile(off_axle, circle, 0.1, gear);
     for (double phi : a) EXPECT_NEAR(phi, steady_state_articulation(off_axle, 0.04), 1e-9);
     const std::vector<double> b = path_articulation_profile(on_axle, bend, 0.1, gear);
     for (std::size_t i = 0; i < bend.size(); ++i)
       EXPECT_NEAR(b[i], steady_state_articulation(on_axle, bend[i]), 1e-12);
+    // Just above the threshold the correction is small, about M dphi/ds
+    // (dphi/ds here at most L2 * 0.0125 1/m^2 = 0.08 rad/m), and not zero.
+    const std::vector<double> c = path_articulation_profile(barely_off, bend, 0.1, gear);
+    double largest = 0.0;
+    for (std::size_t i = 0; i < bend.size(); ++i)
+      largest = std::max(largest, std::abs(c[i] - steady_state_articulation(barely_off, bend[i])));
+    EXPECT_GT(largest, 1e-4);
+    EXPECT_LT(largest, 2.0 * 0.03 * 0.08);
   }
 }
 

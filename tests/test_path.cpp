@@ -238,3 +238,23 @@ TEST(Reversed, IsTheSameCurveDrivenTheOtherWay) {
     }
   }
 }
+
+TEST(PathProgress, StartSegmentJumpsNearTheGivenArcLengthAndLegEndsShortenTheSegment) {
+  // A straight out and the same line back (as the retry legs are built).
+  const SegmentSpec out{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}};
+  const Path path({out, reversed(out)});
+  PathProgress p(path);
+  p.reset({5.0, 0.1}, 0.0);
+  EXPECT_NEAR(p.projection().s_m, 5.0, 1e-9);
+  // Onto the reversed line near its arc length 15 (x = 5): no jump.
+  p.start_segment(1, {5.0, 0.1}, 0.0, 15.0);
+  EXPECT_EQ(p.segment_index(), 1u);
+  EXPECT_NEAR(p.projection().s_m, 15.0, 1e-9);
+  EXPECT_NEAR(p.projection().lateral_error_m, -0.1, 1e-9);  // left of travel is now -y
+  EXPECT_NEAR(p.remaining_m(), 5.0, 1e-9);
+  p.set_leg_end(16.0);
+  EXPECT_NEAR(p.remaining_m(), 1.0, 1e-9);
+  p.start_segment(0, {5.0, 0.1}, 0.0, 5.0);  // clears the leg end
+  EXPECT_NEAR(p.remaining_m(), 15.0, 1e-9);
+  EXPECT_THROW(p.start_segment(2, {0.0, 0.0}, 0.0, 0.0), std::out_of_range);
+}

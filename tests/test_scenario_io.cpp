@@ -169,7 +169,7 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_EQ(p.prediction_integrator, "rk4");
   EXPECT_DOUBLE_EQ(p.tracking.overshoot_tolerance_m, 0.04);
   EXPECT_DOUBLE_EQ(p.tracking.end_settle_s, 0.2);
-  EXPECT_EQ(p.tracking.end_retries, 3);
+  EXPECT_EQ(p.tracking.end_retries.value_or(-1), 3);
   EXPECT_DOUBLE_EQ(p.tracking.end_tolerance_m, 0.08);
   EXPECT_DOUBLE_EQ(*p.tracking.retry_distance_m, 12.5);
   EXPECT_DOUBLE_EQ(p.tracking.measurement_filter_gain, 0.4);

@@ -603,15 +603,15 @@ TEST(SweepSpecFile, ControllerParametersApplyToEverySampleAndItsReplay) {
   const std::string spec = with(kSpec, "\"speed\": [1.5, 2.0]",
                                 R"("speed": [1.5, 2.0], "controller": {"end_retries": 0, "horizon": 1.1})");
   const io::SweepInput in = io::load_sweep_spec(f.write("spec.json", spec).string());
-  EXPECT_EQ(in.spec.random_base.predictive.tracking.end_retries, 0);
+  EXPECT_EQ(in.spec.random_base.predictive.tracking.end_retries.value_or(-1), 0);
   ASSERT_TRUE(in.spec.random_base.predictive.horizon_m);
   EXPECT_EQ(*in.spec.random_base.predictive.horizon_m, 1.1);
   EXPECT_NE(in.spec_hash, io::load_sweep_spec(f.write("spec.json", kSpec).string()).spec_hash);
   const SweepSample s = make_sample(in.spec, 1);
-  EXPECT_EQ(s.scenario.predictive.tracking.end_retries, 0);
+  EXPECT_EQ(s.scenario.predictive.tracking.end_retries.value_or(-1), 0);
   // The replay file carries them, so it reruns the same controller.
   const Scenario back = io::parse_scenario(io::sample_scenario_json(in, s, "lombard2026", "kinematic"), "w.json");
-  EXPECT_EQ(back.predictive.tracking.end_retries, 0);
+  EXPECT_EQ(back.predictive.tracking.end_retries.value_or(-1), 0);
   EXPECT_EQ(*back.predictive.horizon_m, 1.1);
   // Checked as a scenario's, named as the spec's field.
   expect_spec_error(with(kSpec, "\"speed\"", R"("controller": {"horizon": -1}, "speed")"), "controller.horizon", "> 0");

@@ -237,7 +237,11 @@ TEST(MeasurementFilter, FollowsAJumpAndGainOnePassesThrough) {
     if (k == 1) EXPECT_NEAR(e.state.y_m, 0.045, 1e-12);  // one gain's share
   }
   EXPECT_NEAR(e.state.y_m, 0.3, 1e-3);  // 1 s later: (0.85)^50 of it left
-  m.state.heading_rad = 7.0;            // a heading that counts turns stays on its branch
-  m.time_s = 2.0;
-  EXPECT_EQ(identity.update(m).state.heading_rad, 7.0);
+  // A heading that counts turns stays on its branch: 7 rad measured against
+  // an estimate of 0 (2 pi - 7 away) moves 0.15 of the wrapped gap from 7.
+  m.state.heading_rad = 7.0;
+  m.time_s = 1.02;
+  EXPECT_NEAR(f.update(m).state.heading_rad, 7.0 + 0.85 * (2.0 * kPi - 7.0), 1e-9);
+  m.time_s = 1.04;
+  EXPECT_EQ(identity.update(m).state.heading_rad, 7.0);  // gain 1 passes it through
 }

@@ -57,8 +57,9 @@ ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const Pr
   const double phi = x.vehicle.articulation_rad;
   const double vdt = v * dt;
   if (std::abs(vdt) < 1e-9) {
-    const double steer = x.steer_rad;  // as solve(); the model saturates it
-    return {steer, std::tan(clamp_abs(steer, g_.max_steer_rad)) / L1};
+    // As solve() (keep the angle), saturated as step() would hold it.
+    const double steer = clamp_abs(x.steer_rad, g_.max_steer_rad);
+    return {steer, std::tan(steer) / L1};
   }
   // The same arithmetic as solve(). The next predicted state needs only the
   // curvature: unsaturated, it is kappa, and the atan leaves the chain of

@@ -49,6 +49,7 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   PredictiveParams r = *this;
   const double L2 = g.trailer_wheelbase_m;
   require(horizon_steps >= 1 && horizon_steps <= 200, "horizon_steps", "must be an integer in [1, 200]");
+  if (!r.tracking.end_retries) r.tracking.end_retries = kDefaultEndRetries;
   if (!r.horizon_m) {
     // Long enough in time for the rate-limited actuator to deliver what the
     // prediction assumes (a fraction of a full steering sweep), and otherwise
@@ -114,7 +115,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   reverse_horizon_ = horizon_;
   reverse_horizon_.step_s = *p_.reverse_horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   reverse_horizon_.averaging = p_.averaging.value_or(Averaging::kTerminalArticulation);
-  if (p_.anticipation > 0.0 || p_.hitch_transient) {
+  if (p_.anticipation > 0.0 || (p_.hitch_transient && std::abs(g.hitch_offset_m) >= kMinTransientHitchOffsetM)) {
     // Indexed like the progress steer() receives: the tracked path, retry legs included.
     const Path& tracked = tracked_path();
     anticipation_.reserve(tracked.segment_count());

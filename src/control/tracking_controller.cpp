@@ -45,8 +45,9 @@ std::string TrackingParams::validate() const {
   if (!(overshoot_tolerance_m > speed.stop_tolerance_m && overshoot_tolerance_m <= 1.0))
     return "overshoot_tolerance: must be above stop_tolerance and at most 1 m";
   if (!(end_settle_s >= 0.0 && end_settle_s <= 10.0)) return "end_settle: must be in [0, 10] s";
-  if (!(end_retries >= 0 && end_retries <= 10)) return "end_retries: must be an integer in [0, 10]";
-  if (!(end_tolerance_m > 0.0 && end_tolerance_m <= 1.0)) return "end_tolerance: must be in (0, 1] m";
+  if (end_retries && !(*end_retries >= 0 && *end_retries <= 10)) return "end_retries: must be an integer in [0, 10]";
+  if (!(end_tolerance_m > speed.stop_tolerance_m && end_tolerance_m <= 1.0))
+    return "end_tolerance: must be above stop_tolerance and at most 1 m";
   if (!(measurement_filter_gain > 0.0 && measurement_filter_gain <= 1.0))
     return "measurement_filter_gain: must be in (0, 1]";
   if (retry_distance_m && !(*retry_distance_m > 0.0 && *retry_distance_m <= 1000.0))
@@ -63,7 +64,8 @@ namespace {
 
 constexpr std::size_t kNoSegment = static_cast<std::size_t>(-1);
 // The end is judged at this many standard errors of the settle window's
-// mean (a 0.1 % chance, for Gaussian noise, of accepting a stop outside).
+// mean (for Gaussian noise on one axis, a 0.13 % chance of accepting a stop
+// just outside; about that for the distance).
 constexpr double kEndConfidence = 3.0;
 // How long, in settle times, the window may grow while undecided.
 constexpr double kMaxSettleWindows = 4.0;
@@ -91,13 +93,13 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       path_([&] {
         if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
         if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
-        return tracked_path_of(path, params.end_retries > 0);
+        return tracked_path_of(path, params.end_retries.value_or(0) > 0);
       }()),
       progress_(path_),
       filter_(g, params.measurement_filter_gain),
       final_index_(path.segment_count() - 1),
-      pull_away_index_(params.end_retries > 0 ? final_index_ + 1 : kNoSegment),
-      approach_index_(params.end_retries > 0 ? final_index_ + 2 : kNoSegment) {
+      pull_away_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 1 : kNoSegment),
+      approach_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 2 : kNoSegment) {
   pull_away_m_ = retry_pull_away_m(g, params, path.segment(final_index_).length_m());
 }
 
@@ -202,7 +204,10 @@ Command TrackingController::step(const Measurement& raw) noexcept {
         const bool outside = miss_m - kEndConfidence * spread_m > params_.end_tolerance_m;
         if (!within && !outside && elapsed_s < kMaxSettleWindows * params_.end_settle_s) return hold_still();
         settling_ = false;
-        if (retries_ >= params_.end_retries || within) {
+        // A pull-away shorter than the overshoot tolerance would not move
+        // the vehicle off its stop: nothing to retry on so short a segment.
+        const bool can_retry = retries_ < params_.end_retries.value_or(0) && pull_away_m_ > params_.overshoot_tolerance_m;
+        if (!can_retry || within) {
           finished_ = true;
           return safe_stop(ControlStatus::kFinished, m);
         }

@@ -12,9 +12,7 @@ std::vector<double> path_articulation_profile(const VehicleGeometry& g, const st
   std::vector<double> phi(n);
   for (std::size_t i = 0; i < n; ++i) phi[i] = steady_state_articulation(g, kb[i]);
   const double M = g.hitch_offset_m, L2 = g.trailer_wheelbase_m;
-  // Below 2 cm the correction, about M dphi/ds, stays under a few mrad on
-  // any path the controller can follow, and the ODE gets stiff.
-  if (std::abs(M) < 0.02 || n < 2) return phi;
+  if (std::abs(M) < kMinTransientHitchOffsetM || n < 2) return phi;
   // The tractor curvature is left free up to well past its reach: where the
   // path changes faster than full steering allows, clamping it here would
   // integrate a late, causal profile; the rate passes that follow plan that

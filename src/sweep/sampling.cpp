@@ -289,7 +289,7 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
   // drives the pull-away leg out and back and stops twice.
   const TrackingParams& tracking = sc.predictive.tracking;
   const double pull_away_m = retry_pull_away_m(g, tracking, path.segment(path.segment_count() - 1).length_m());
-  duration += tracking.end_retries *
+  duration += tracking.end_retries.value_or(kDefaultEndRetries) *
               (spec.duration_factor * 2.0 * pull_away_m / sc.speed_mps + 2.0 * spec.duration_per_stop_s);
   if (!random_paths) duration = std::max(duration, base.duration_s * base.speed_mps / sc.speed_mps);
   // Whole seconds: a limit that reads as what it is in the replay file.

@@ -14,6 +14,9 @@
 
 namespace hitchpilot {
 
+/// End retries of the paper's controller when TrackingParams::end_retries is empty.
+inline constexpr int kDefaultEndRetries = 2;
+
 /// A measured speed beyond this is taken as a sensor fault (kInvalidMeasurement).
 inline constexpr double kMaxPlausibleSpeedMps = 100.0;
 
@@ -43,13 +46,17 @@ struct TrackingParams {
   /// window, the vehicle pulls away along the final segment in the other gear
   /// and makes the approach again, as a driver who misses a dock does; at
   /// most this many times, then it finishes where it stands. 0: one approach,
-  /// as in the paper. In [0, 10].
-  int end_retries = 2;
+  /// as in the paper. In [0, 10]. Empty: each controller's default,
+  /// kDefaultEndRetries for the paper's method and 0 for the peers, whose
+  /// laws leave an offset at the end that a new approach repeats (and the
+  /// tractor-only ones cannot reverse a trailer out and back).
+  std::optional<int> end_retries;
   /// Distance from the path's end point, lateral and along, within which an
-  /// approach is accepted (see end_retries); in (0, 1] m. Judged on the
-  /// settle window's mean moved away from the end point by two standard
-  /// errors of that mean, so a noisy sensor does not accept a stop that is
-  /// only within tolerance by its noise (a clean one judges the mean).
+  /// approach is accepted (see end_retries); in (0, 1] m and above the stop
+  /// tolerance. Judged on the settle window's mean moved away from the end
+  /// point by three standard errors of that mean, so a noisy sensor does not
+  /// accept a stop that is only within tolerance by its noise (a clean one
+  /// judges the mean).
   double end_tolerance_m = 0.05;
   /// How far a retry pulls away along the final segment, in metres of the
   /// control point's travel; empty: two vehicle lengths, 2 (L1 + L2), long

@@ -41,6 +41,11 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double articu
 /// -1. Returns one articulation per sample. With |M| below 2 cm, or where
 /// the tractor cannot steer what is needed (the curvature is clamped to its
 /// reach), it reduces to or stays near the steady state.
+/// Below this hitch offset path_articulation_profile() is the steady state:
+/// the correction, about M dphi/ds, stays under a few mrad on any path the
+/// controller can follow, and the ODE gets stiff.
+inline constexpr double kMinTransientHitchOffsetM = 0.02;
+
 std::vector<double> path_articulation_profile(const VehicleGeometry& g,
                                               const std::vector<double>& body_curvature_per_m,
                                               double step_m, double gear);
