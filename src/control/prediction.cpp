@@ -41,13 +41,7 @@ double ClosedFormMinimiser::solve(const PredictionModel&, const PredictedState& 
 
 double ClosedFormMinimiser::solve(const PredictedState& x, const BodyTrig& trig, double phi_des, double v,
                                   double dt) const {
-  const double L2 = g_.trailer_wheelbase_m;
-  const double phi = x.vehicle.articulation_rad;
-  const double vdt = v * dt;
-  if (std::abs(vdt) < 1e-9) return x.steer_rad;  // standing still: any angle is as good, keep it
-  const double gain = 1.0 + (g_.hitch_offset_m / L2) * trig.cos_articulation;
-  const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
-  return clamp_abs(std::atan(kappa * g_.tractor_wheelbase_m), g_.max_steer_rad);
+  return solve_with_curvature(x, trig, phi_des, v, dt).steer_rad;
 }
 
 ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const PredictedState& x,
@@ -57,13 +51,13 @@ ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const Pr
   const double phi = x.vehicle.articulation_rad;
   const double vdt = v * dt;
   if (std::abs(vdt) < 1e-9) {
-    // As solve() (keep the angle), saturated as step() would hold it.
+    // Standing still: any angle is as good; keep it, saturated as step() would hold it.
     const double steer = clamp_abs(x.steer_rad, g_.max_steer_rad);
     return {steer, std::tan(steer) / L1};
   }
-  // The same arithmetic as solve(). The next predicted state needs only the
-  // curvature: unsaturated, it is kappa, and the atan leaves the chain of
-  // dependent operations from one predicted step to the next.
+  // The next predicted state needs only the curvature: unsaturated, it is
+  // kappa, and the atan leaves the chain of dependent operations from one
+  // predicted step to the next.
   const double gain = 1.0 + (g_.hitch_offset_m / L2) * trig.cos_articulation;
   const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
   const double raw = std::atan(kappa * L1);
