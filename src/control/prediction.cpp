@@ -13,16 +13,11 @@ PredictedState KinematicPrediction::step(const PredictedState& x, double cmd, do
 
 PredictedState KinematicPrediction::step(const PredictedState& x, const BodyTrig& trig, double cmd, double v,
                                          double dt) const {
-  PredictedState out = x;
   // Rate-limited, the steering ramps over the step; holding the mean of the
   // ramp is accurate to the order a prediction step needs.
   const double end = rate_limited_ ? steer_toward(g_, x.steer_rad, cmd, dt) : clamp_abs(cmd, g_.max_steer_rad);
   const double held = rate_limited_ ? 0.5 * (x.steer_rad + end) : end;
-  const double kappa = std::tan(held) / g_.tractor_wheelbase_m;
-  out.vehicle = integrator_ == Integrator::kRk4 ? rk4_step(g_, x.vehicle, v, kappa, dt)
-                                                : euler_step(g_, x.vehicle, trig, v, kappa, dt);
-  out.steer_rad = end;
-  return out;
+  return step_at_curvature(x, trig, end, std::tan(held) / g_.tractor_wheelbase_m, v, dt);
 }
 
 PredictedState KinematicPrediction::step_at_curvature(const PredictedState& x, const BodyTrig& trig,

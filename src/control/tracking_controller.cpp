@@ -125,8 +125,7 @@ Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
   c.speed_mps = 0.0;
   c.mode = DrivingMode::kStopped;
   c.status = why;
-  c.segment = std::min(progress_.segment_index(), final_index_);
-  c.end_retries = retries_;
+  label(c);
   return c;
 }
 
@@ -251,8 +250,7 @@ Command TrackingController::step(const Measurement& raw) noexcept {
     Command c;
     c.steer_rad = last_steer_rad_;
     c.articulation_target_rad = s.articulation_rad;
-    c.segment = std::min(progress_.segment_index(), final_index_);
-    c.end_retries = retries_;
+    label(c);
     c.speed_mps = ramp_speed(params_.speed, last_speed_command_mps_,
                              remaining < 0.0 ? gear * params_.speed.creep_mps : 0.0, dt);
     c.mode = gear > 0.0 ? DrivingMode::kForward : DrivingMode::kBackward;
@@ -269,8 +267,7 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   Command c;
   c.steer_rad = clamp_abs(d.steer_rad, g_.max_steer_rad);
   c.articulation_target_rad = d.articulation_target_rad;
-  c.segment = std::min(progress_.segment_index(), final_index_);
-  c.end_retries = retries_;
+  label(c);
   c.mode = d.mode;
   double target = 0.0;  // brake to a stop before a gear change
   if (standing || motion_sign == d.gear) {

@@ -3,6 +3,7 @@
 // measurement checks, progress along the segments, gear changes, the speed
 // profile and the safe stops. Concrete controllers supply steer().
 
+#include <algorithm>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -116,6 +117,12 @@ class TrackingController : public Controller {
 
  private:
   Command safe_stop(ControlStatus why, const Measurement& m);
+  /// Fills what every command reports of the progress: the given path's
+  /// segment index (the retry legs lie on its final segment) and the retries.
+  void label(Command& c) const {
+    c.segment = std::min(progress_.segment_index(), final_index_);
+    c.end_retries = retries_;
+  }
   bool on_final_leg() const {
     return progress_.segment_index() == final_index_ || progress_.segment_index() == approach_index_;
   }
