@@ -1,4 +1,5 @@
-# The NMPC baseline controller (issue 3, docs/nmpc.md): its sources go into
+# The NMPC baseline controller (issue 3, docs/nmpc.md) and the articulation
+# plan of the paper's controller (docs/controller.md): their sources go into
 # the core library, which links IPOPT privately.
 #
 # IPOPT comes from pkg-config (Debian: coinor-libipopt-dev). It is wrapped in
@@ -30,5 +31,7 @@ install(TARGETS hitchpilot_ipopt EXPORT hitchpilotTargets)
 
 target_sources(hitchpilot PRIVATE
   ${PROJECT_SOURCE_DIR}/src/control/nmpc_controller.cpp
-  ${PROJECT_SOURCE_DIR}/src/control/nmpc_transcription.cpp)
+  ${PROJECT_SOURCE_DIR}/src/control/nmpc_transcription.cpp
+  ${PROJECT_SOURCE_DIR}/src/lateral/articulation_plan.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/ipopt_lock.cpp)
 target_link_libraries(hitchpilot PRIVATE hitchpilot_ipopt)

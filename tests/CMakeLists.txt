@@ -22,6 +22,7 @@ hitchpilot_test(test_path test_path.cpp)
 hitchpilot_test(test_controller test_controller.cpp)
 hitchpilot_test(test_scenarios test_scenarios.cpp)
 hitchpilot_test(test_baselines test_baselines.cpp)
+hitchpilot_test(test_articulation_plan test_articulation_plan.cpp)
 
 # I/O and CLI (maintained with src/io and apps/cli)
 hitchpilot_test(test_scenario_io test_scenario_io.cpp)

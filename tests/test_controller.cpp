@@ -625,6 +625,10 @@ TEST(HitchTransient, AnOffAxleHitchTracksACurvingPathCloser) {
     sc.path = {{dir, {{0, 0, 0, 0}, {m * 15, 2, 0.25, 0}, {m * 30, 0, -0.25, 0}, {m * 45, -2, 0, 0}, {m * 60, -2, 0, 0}}}};
     sc.duration_s = 200.0;
     sc.predictive.tracking.end_retries = 0;
+    // The transient against the steady state alone: the articulation plan,
+    // which models the hitch offset itself, would take over where the
+    // steady state's profile falls short (test_articulation_plan.cpp).
+    sc.predictive.plan_beyond_reach = false;
     Scenario plain = sc;
     plain.predictive.hitch_transient = false;
     const RunSummary a = run_scenario(sc).summary, b = run_scenario(plain).summary;

@@ -143,7 +143,8 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"retry_distance", 12.5},
                      {"measurement_filter_gain", 0.4},
                      {"reverse_horizon", 1.3},
-                     {"hitch_transient", false}};
+                     {"hitch_transient", false},
+                     {"articulation_plan", false}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -175,6 +176,7 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(p.tracking.measurement_filter_gain, 0.4);
   EXPECT_DOUBLE_EQ(*p.reverse_horizon_m, 1.3);
   EXPECT_FALSE(p.hitch_transient);
+  EXPECT_FALSE(p.plan_beyond_reach);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
   EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);
@@ -418,6 +420,8 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.reverse_horizon"},
       {"transient_not_bool", [](json& j) { j["controller"] = {{"hitch_transient", 1}}; },
        "controller.hitch_transient"},
+      {"plan_not_bool", [](json& j) { j["controller"] = {{"articulation_plan", "yes"}}; },
+       "controller.articulation_plan"},
       {"negative_max_accel", [](json& j) { j["controller"] = {{"max_accel", -1.0}}; }, "controller.max_accel"},
       {"zero_max_decel", [](json& j) { j["controller"] = {{"max_decel", 0.0}}; }, "controller.max_decel"},
       {"correction_fraction_above_one", [](json& j) { j["controller"] = {{"correction_speed_fraction", 1.5}}; },

@@ -45,6 +45,17 @@ int params_command(const std::vector<std::string>& files) {
                 *r.correction_exit_rad, to_string(r.correction_trigger));
     std::printf("  control point                         %+.3f m from the trailer axle\n",
                 r.tracking.control_offset_m);
+    // Beyond reach, the plan is made when the controller is built (docs/controller.md).
+    const hitchpilot::Path path(sc.path);
+    const hitchpilot::PredictiveTrailerController c(g, path, p);
+    for (std::size_t i = 0; i < path.segment_count(); ++i) {
+      const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
+      if (!a || !a->planned()) continue;
+      const auto& plan = a->plan_summary();
+      std::printf("  articulation plan, path[%zu]          beyond reach: planned offset rms %.1f mm, max %.1f mm "
+                  "(%d IPOPT iterations)\n",
+                  i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m, plan.iterations);
+    }
   }
   return kExitOk;
 }

@@ -3,6 +3,8 @@
 
 #include "hitchpilot/control/nmpc_controller.hpp"
 
+#include "../core/ipopt_lock.hpp"
+
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
@@ -10,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <mutex>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -211,6 +214,7 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   period_s_ = p_.control_period_s;
 
   const NmpcSolverOptions& s = p_.solver;
+  const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());
   solver_->app = new Ipopt::IpoptApplication(s.print_level > 0, false);
   Ipopt::SmartPtr<Ipopt::OptionsList> o = solver_->app->Options();
   o->SetIntegerValue("print_level", s.print_level);
@@ -237,7 +241,10 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   solver_->nlp = new NmpcTnlp(tr_);
 }
 
-NmpcController::~NmpcController() = default;
+NmpcController::~NmpcController() {
+  const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());
+  solver_.reset();
+}
 
 void NmpcController::on_reset() {
   have_plan_ = false;
@@ -408,11 +415,13 @@ bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double&
   ++stats_.solves;
   if (!warm) ++stats_.cold_starts;
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(&nlp);
+  std::unique_lock<std::mutex> lock(detail::ipopt_mutex());
   // Same structure every time: after the first solve IPOPT reuses its
   // algorithm objects (bit-identical results, a few percent faster).
   const Ipopt::ApplicationReturnStatus st =
       solver_->optimized ? solver_->app->ReOptimizeTNLP(tnlp) : solver_->app->OptimizeTNLP(tnlp);
   solver_->optimized = true;
+  lock.unlock();
   stats_.last_status = static_cast<int>(st);
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> ss = solver_->app->Statistics();
   stats_.last_iterations = Ipopt::IsValid(ss) ? ss->IterationCount() : 0;

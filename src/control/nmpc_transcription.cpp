@@ -1,12 +1,12 @@
 // The NMPC's optimal control problem transcribed by multiple shooting, with
-// exact first and second derivatives from a small forward-mode AD type that
-// carries a value, its gradient and its (packed, symmetric) Hessian with
-// respect to the six variables of one shooting block.
+// exact first and second derivatives from a small forward-mode AD type
+// (src/core/second_order_ad.hpp) over the six variables of one shooting block.
 
 #include <algorithm>
 #include <cmath>
 
 #include "hitchpilot/control/nmpc_controller.hpp"
+#include "../core/second_order_ad.hpp"
 
 namespace hitchpilot::nmpc {
 
@@ -16,90 +16,9 @@ constexpr int kHess = kBlock * (kBlock + 1) / 2;  // 21
 constexpr int kNodeHess = kStates * (kStates + 1) / 2;  // 15
 constexpr double kInf = 1e20;  // beyond IPOPT's nlp_*_bound_inf (1e19): no bound
 
-// Packed lower triangle, row-major: (0,0) (1,0) (1,1) (2,0) ... The first 15
-// entries are the lower triangle of the leading 5x5 block.
-constexpr int tri(int i, int j) { return i * (i + 1) / 2 + j; }
-
+using ad::tri;
 /// Value, gradient and Hessian with respect to the kBlock variables.
-struct Ad {
-  double v = 0.0;
-  std::array<double, kBlock> g{};
-  std::array<double, kHess> h{};
-  Ad() = default;
-  Ad(double c) : v(c) {}  // NOLINT: constants mix freely with variables
-  static Ad variable(double x, int i) {
-    Ad a(x);
-    a.g[i] = 1.0;
-    return a;
-  }
-};
-
-inline Ad operator+(const Ad& a, const Ad& b) {
-  Ad r;
-  r.v = a.v + b.v;
-  for (int i = 0; i < kBlock; ++i) r.g[i] = a.g[i] + b.g[i];
-  for (int t = 0; t < kHess; ++t) r.h[t] = a.h[t] + b.h[t];
-  return r;
-}
-inline Ad operator-(const Ad& a, const Ad& b) {
-  Ad r;
-  r.v = a.v - b.v;
-  for (int i = 0; i < kBlock; ++i) r.g[i] = a.g[i] - b.g[i];
-  for (int t = 0; t < kHess; ++t) r.h[t] = a.h[t] - b.h[t];
-  return r;
-}
-inline Ad operator-(const Ad& a) { return Ad(0.0) - a; }
-inline Ad operator*(double k, const Ad& a) {
-  Ad r;
-  r.v = k * a.v;
-  for (int i = 0; i < kBlock; ++i) r.g[i] = k * a.g[i];
-  for (int t = 0; t < kHess; ++t) r.h[t] = k * a.h[t];
-  return r;
-}
-inline Ad operator*(const Ad& a, double k) { return k * a; }
-inline Ad operator+(const Ad& a, double k) {
-  Ad r = a;
-  r.v += k;
-  return r;
-}
-inline Ad operator+(double k, const Ad& a) { return a + k; }
-inline Ad operator-(const Ad& a, double k) { return a + (-k); }
-inline Ad operator-(double k, const Ad& a) { return (-a) + k; }
-inline Ad operator*(const Ad& a, const Ad& b) {
-  Ad r;
-  r.v = a.v * b.v;
-  for (int i = 0; i < kBlock; ++i) r.g[i] = a.v * b.g[i] + b.v * a.g[i];
-  for (int i = 0; i < kBlock; ++i)
-    for (int j = 0; j <= i; ++j) {
-      const int t = tri(i, j);
-      r.h[t] = a.v * b.h[t] + b.v * a.h[t] + a.g[i] * b.g[j] + a.g[j] * b.g[i];
-    }
-  return r;
-}
-/// f(a) from f, f' and f'' at a.v.
-inline Ad chain(const Ad& a, double f, double df, double ddf) {
-  Ad r;
-  r.v = f;
-  for (int i = 0; i < kBlock; ++i) r.g[i] = df * a.g[i];
-  for (int i = 0; i < kBlock; ++i)
-    for (int j = 0; j <= i; ++j) {
-      const int t = tri(i, j);
-      r.h[t] = df * a.h[t] + ddf * a.g[i] * a.g[j];
-    }
-  return r;
-}
-inline Ad sin(const Ad& a) {
-  const double s = std::sin(a.v), c = std::cos(a.v);
-  return chain(a, s, c, -s);
-}
-inline Ad cos(const Ad& a) {
-  const double s = std::sin(a.v), c = std::cos(a.v);
-  return chain(a, c, -s, -c);
-}
-inline Ad tan(const Ad& a) {
-  const double t = std::tan(a.v), d = 1.0 + t * t;
-  return chain(a, t, d, 2.0 * t * d);
-}
+using Ad = ad::Dual2<kBlock>;
 
 // ---- the model and the cost, generic in the scalar type -------------------
 

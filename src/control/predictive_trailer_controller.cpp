@@ -121,7 +121,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
     anticipation_.reserve(tracked.segment_count());
     for (std::size_t i = 0; i < tracked.segment_count(); ++i)
       anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
-                                 p_.hitch_transient);
+                                 p_.hitch_transient, p_.plan_beyond_reach);
   }
 }
 

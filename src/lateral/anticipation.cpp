@@ -1,10 +1,26 @@
 #include "hitchpilot/lateral/anticipation.hpp"
 
+#include "hitchpilot/core/sampled.hpp"
+#include "hitchpilot/lateral/articulation_plan.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 namespace hitchpilot {
+
+namespace {
+
+// Below this shortfall of the profile against the path's own articulation
+// the path is within reach and the plan would only reproduce the profile.
+constexpr double kPlanShortfallRad = 1e-3;
+
+// The plan's grid: a twentieth of the trailer wheelbase, within [5, 20] cm,
+// fine against the distance over which the articulation settles.
+double plan_step_m(const VehicleGeometry& g) { return std::clamp(0.05 * g.trailer_wheelbase_m, 0.05, 0.2); }
+
+
+}  // namespace
 
 std::vector<double> path_articulation_profile(const VehicleGeometry& g, const std::vector<double>& kb,
                                               double step_m, double gear) {
@@ -57,7 +73,8 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 }
 
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
-                                           double limit_rad, double rate_fraction, bool hitch_transient) {
+                                           double limit_rad, double rate_fraction, bool hitch_transient,
+                                           bool plan_beyond_reach) {
   if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
     throw std::invalid_argument("anticipation: must be in [0, 1]");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
@@ -80,6 +97,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
     need[i] = steady_state_articulation(g, body_curvature[i]);
   }
   if (hitch_transient) need = path_articulation_profile(g, body_curvature, step_m_, gear);
+  const std::vector<double> unclamped = need;
   for (double& phi : need) phi = std::clamp(phi, -limit_rad, limit_rad);
   // Backward passes: the lowest articulation from which a rise at the
   // planned rate still meets every later need, and the highest from which a fall does.
@@ -101,17 +119,54 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
     articulation_rad_[i] = phi;
     curvature_per_m_[i] = gear * steady_state_trailer_curvature(g, phi);
   }
+  if (!plan_beyond_reach || rate_fraction <= 0.0) return;
+  double shortfall = 0.0;
+  for (std::size_t i = 0; i < n; ++i) shortfall = std::max(shortfall, std::abs(articulation_rad_[i] - unclamped[i]));
+  if (shortfall < kPlanShortfallRad) return;
+  std::vector<double> path_curvature(n);
+  for (std::size_t i = 0; i < n; ++i) path_curvature[i] = gear * body_curvature[i];
+  ArticulationPlanSettings ps;
+  ps.gear = gear;
+  ps.limit_rad = limit_rad;
+  ps.steer_fraction = rate_fraction;
+  ps.start_articulation_rad = articulation_rad_.front();
+  const ArticulationPlan plan = plan_articulation(g, path_curvature, step_m_, plan_step_m(g), ps);
+  if (!plan.solved) return;
+  double sum_sq = 0.0;
+  for (double e : plan.offset_m) {
+    sum_sq += e * e;
+    plan_summary_.offset_max_m = std::max(plan_summary_.offset_max_m, std::abs(e));
+  }
+  plan_summary_.offset_rms_m = std::sqrt(sum_sq / static_cast<double>(plan.offset_m.size()));
+  plan_summary_.iterations = plan.iterations;
+  offset_m_.resize(n);
+  heading_offset_rad_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = static_cast<double>(i) * step_m_;
+    const double phi = interpolate_uniform(plan.articulation_rad, plan.step_m, s);
+    articulation_rad_[i] = phi;
+    curvature_per_m_[i] = gear * steady_state_trailer_curvature(g, phi);
+    offset_m_[i] = interpolate_uniform(plan.offset_m, plan.step_m, s);
+    heading_offset_rad_[i] = interpolate_uniform(plan.heading_offset_rad, plan.step_m, s);
+  }
 }
 
-double AnticipatedCurvature::interpolate(const std::vector<double>& table, double s_m) const {
-  const double x = std::clamp(s_m / step_m_, 0.0, static_cast<double>(table.size() - 1));
-  const auto i = std::min(static_cast<std::size_t>(x), table.size() - 1);
-  if (i + 1 >= table.size()) return table.back();
+
+AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) const {
+  if (!planned()) return {};
+  // One index for both tables: the lookup runs at every predicted step.
+  const double x = std::clamp(s_m / step_m_, 0.0, static_cast<double>(offset_m_.size() - 1));
+  const auto i = std::min(static_cast<std::size_t>(x), offset_m_.size() - 2);
   const double f = x - static_cast<double>(i);
-  return table[i] + f * (table[i + 1] - table[i]);
+  return {offset_m_[i] + f * (offset_m_[i + 1] - offset_m_[i]),
+          heading_offset_rad_[i] + f * (heading_offset_rad_[i + 1] - heading_offset_rad_[i])};
 }
 
-double AnticipatedCurvature::curvature_at(double s_m) const { return interpolate(curvature_per_m_, s_m); }
-double AnticipatedCurvature::articulation_at(double s_m) const { return interpolate(articulation_rad_, s_m); }
+double AnticipatedCurvature::curvature_at(double s_m) const {
+  return interpolate_uniform(curvature_per_m_, step_m_, s_m);
+}
+double AnticipatedCurvature::articulation_at(double s_m) const {
+  return interpolate_uniform(articulation_rad_, step_m_, s_m);
+}
 
 }  // namespace hitchpilot

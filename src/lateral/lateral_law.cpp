@@ -75,7 +75,21 @@ TrailerLateralStage::TrailerLateralStage(const VehicleGeometry& g, const Lateral
 double TrailerLateralStage::desired_articulation(const LateralInput& in) const {
   // The unicycle's travel heading turns with the body in both gears, but per
   // metre of travel a reversing trailer's body curvature has the other sign.
-  const double body_curvature = in.travel_sign * law_->travel_curvature(in);
+  double travel_curvature;
+  if (in.anticipation && in.anticipation->planned()) {
+    // The law holds the control point to the plan's feasible offset from the
+    // path, not to the path (anticipation.hpp); a leading control point sits
+    // lead * sin(psi) off the axle's offset.
+    LateralInput planned = in;
+    const AnticipatedCurvature::PlannedOffset d = in.anticipation->offset_at(in.at_point.s_m);
+    const double lead = in.control_lead_m == 0.0 ? 0.0 : in.control_lead_m * std::sin(d.heading_rad);
+    planned.at_point.lateral_error_m -= d.offset_m + lead;
+    planned.at_point.heading_error_rad -= d.heading_rad;
+    travel_curvature = law_->travel_curvature(planned);
+  } else {
+    travel_curvature = law_->travel_curvature(in);
+  }
+  const double body_curvature = in.travel_sign * travel_curvature;
   const double phi = steady_state_articulation(g_, body_curvature);
   return std::clamp(phi, -limit_rad_, limit_rad_);
 }

@@ -181,7 +181,8 @@ FeasibilityReport check_feasibility(const Path& path, const VehicleGeometry& g, 
       f.message = "curvature " + num(kappa_p) + " 1/m at s = " + num(e.worst.s_m) + " m exceeds the " +
                   num(kappa_controller) + " 1/m the controller holds with its reverse reserve (articulation limit " +
                   num(phi_controller) + " rad, controller.max_desired_articulation)" + offset_note(kappa_p) +
-                  ": the trailer will run wide there";
+                  ": the trailer cannot stay on the path there (the paper's controller plans the smallest "
+                  "deviation, controller.articulation_plan)";
       report.findings.push_back(std::move(f));
     }
 

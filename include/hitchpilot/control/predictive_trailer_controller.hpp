@@ -63,6 +63,12 @@ struct PredictiveParams {
   /// rather than the steady state of the curvature at each point. Does
   /// nothing for a hitch on the axle.
   bool hitch_transient = true;
+  /// Where a segment asks for articulation faster or larger than the vehicle
+  /// gives (beyond reach), feed forward an offline optimal plan of the
+  /// trailer's motion and hold the trailer to its planned offsets
+  /// (lateral/articulation_plan.hpp) instead of the anticipation's profile
+  /// alone. Needs anticipation > 0.
+  bool plan_beyond_reach = true;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
@@ -76,6 +82,11 @@ class PredictiveTrailerController final : public TrackingController {
   PredictiveTrailerController(const VehicleGeometry& g, const Path& path, const PredictiveParams& params);
   std::string_view name() const override { return "lombard2026"; }
   const PredictiveParams& params() const { return p_; }
+  /// The feed-forward profile of a segment of tracked_path(), or null when
+  /// the controller uses the path's curvature as it is.
+  const AnticipatedCurvature* anticipation(std::size_t tracked_segment) const {
+    return tracked_segment < anticipation_.size() ? &anticipation_[tracked_segment] : nullptr;
+  }
 
  protected:
   SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override;

@@ -68,16 +68,40 @@ class AnticipatedCurvature {
   /// anticipation may plan with (the rest stays for feedback); 0 plans no
   /// rise or fall ahead of the need.
   /// limit_rad: the articulation the controller asks for at most, > 0.
+  /// plan_beyond_reach: where the profile cannot give the path's own
+  /// articulation (the passes above change it, or the limit clips it), solve
+  /// plan_articulation() for the segment instead and keep its articulation
+  /// and its planned offsets (articulation_plan.hpp); on a solver failure the
+  /// rate passes' profile stays.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
-                       double rate_fraction, bool hitch_transient = true);
+                       double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
+  /// True when the profile is a plan with offsets from the path.
+  bool planned() const { return !offset_m_.empty(); }
+  /// The plan's offset of the trailer axle left of the travel direction, and
+  /// its travel heading minus the path's; zeros unless planned().
+  struct PlannedOffset {
+    double offset_m = 0.0;
+    double heading_rad = 0.0;
+  };
+  PlannedOffset offset_at(double s_m) const;
+  /// The plan's own deviation from the path over the segment (its grid),
+  /// and IPOPT's iterations; zeros unless planned().
+  struct PlanSummary {
+    double offset_rms_m = 0.0;
+    double offset_max_m = 0.0;
+    int iterations = 0;
+  };
+  const PlanSummary& plan_summary() const { return plan_summary_; }
 
  private:
   double step_m_ = 0.1;
   std::vector<double> curvature_per_m_;  ///< travel curvature at s = i * step_m_
   std::vector<double> articulation_rad_;
-  double interpolate(const std::vector<double>& table, double s_m) const;
+  std::vector<double> offset_m_;            ///< empty unless planned
+  std::vector<double> heading_offset_rad_;  ///< empty unless planned
+  PlanSummary plan_summary_;
 };
 
 }  // namespace hitchpilot

@@ -1,0 +1,56 @@
+#pragma once
+// A feasible articulation plan for a path beyond the controller's reach (an
+// extension of the paper's f_lat, docs/controller.md "Planning beyond
+// reach"). Where a path's curvature changes faster than full steering can
+// change the articulation, no controller keeps the trailer on it; the
+// anticipation (anticipation.hpp) then asks for the articulation early, but
+// the trailer still runs off the path while the articulation lags, by up to
+// a quarter of a metre on the paper's docking turn. Solving once, offline,
+// for the tractor curvature along the segment that keeps the trailer closest
+// to the path (within the steering and articulation limits) tells the
+// feed-forward to over-articulate before the exit of a turn, the way a
+// predictive controller would; the lateral law then holds the trailer to
+// that planned, feasible deviation rather than fighting it.
+
+#include <vector>
+
+#include "hitchpilot/vehicle/geometry.hpp"
+
+namespace hitchpilot {
+
+struct ArticulationPlanSettings {
+  double gear = 1.0;                 ///< +1 forward, -1 backward
+  double limit_rad = 0.8;            ///< |phi| at most, > 0
+  double steer_fraction = 1.0;       ///< share of the tractor's curvature reach in (0, 1]
+  double start_articulation_rad = 0.0;
+  /// Weight of the trailer's heading error against its lateral offset, in
+  /// metres per radian: the cost is the integral of e^2 + (w psi)^2 over s.
+  double heading_weight_m = 0.5;
+  /// Smoothness: (w dkappa_1/ds)^2 is added, w in m^3, so that the plan is a
+  /// steering the predictive stage can follow rather than bang-bang.
+  double smoothness_m3 = 0.02;
+  int max_iterations = 200;  ///< IPOPT iterations; beyond them the plan is not used
+};
+
+/// The plan on a grid of `step_m`, index 0 at the segment's start.
+struct ArticulationPlan {
+  bool solved = false;  ///< false: no usable plan (solver failure); the vectors are empty
+  double step_m = 0.0;
+  std::vector<double> articulation_rad;     ///< phi(s)
+  std::vector<double> offset_m;             ///< trailer axle's offset left of the travel direction
+  std::vector<double> heading_offset_rad;   ///< trailer's travel heading minus the path's
+  std::vector<double> tractor_curvature_per_m;
+  int iterations = 0;
+};
+
+/// Plans the trailer axle's motion along a segment whose travel curvature
+/// (d travel heading / ds, the knot convention) is `path_curvature_per_m[i]`
+/// at s = i * table_step_m: the kinematic model (algorithm.md, section 1) in
+/// the path's Frenet frame, the tractor curvature as the control within
+/// +-steer_fraction * kappa_max, |phi| <= limit_rad, e = psi = 0 and
+/// phi = start_articulation_rad at s = 0, solved by IPOPT on a grid of about
+/// plan_step_m. Allocates; deterministic for the same input.
+ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<double>& path_curvature_per_m,
+                                   double table_step_m, double plan_step_m, const ArticulationPlanSettings& s);
+
+}  // namespace hitchpilot
