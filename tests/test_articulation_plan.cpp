@@ -6,9 +6,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <thread>
 #include <vector>
 
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/lateral/anticipation.hpp"
 #include "hitchpilot/lateral/articulation_plan.hpp"
 #include "hitchpilot/path/path.hpp"
@@ -40,6 +45,21 @@ double lookup(const std::vector<double>& t, double step, double s) {
   return t[i] + (x - static_cast<double>(i)) * (t[i + 1] - t[i]);
 }
 
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+ArticulationPlan plan_segment(const VehicleGeometry& g, const PathSegment& seg, double gear, double limit_rad,
+                              double plan_step_m) {
+  const SampledSegment path = sample(seg, 0.05);
+  ArticulationPlanSettings s;
+  s.gear = gear;
+  s.limit_rad = limit_rad;
+  return plan_articulation(g, path.curvature, path.step_m, plan_step_m, s);
+}
+
 // A forward 90 deg turn within 6 m: beyond what full steering gives a
 // 7 m trailer wheelbase, hitched 0.6 m behind the tractor's axle.
 VehicleGeometry turn_vehicle() {
@@ -62,14 +82,9 @@ TEST(ArticulationPlan, IsATrajectoryOfTheVehicleModel) {
   // plan's offset. Forward, where an open-loop drive does not diverge.
   const VehicleGeometry g = turn_vehicle();
   const PathSegment seg(forward_turn(), "turn");
-  const SampledSegment path = sample(seg, 0.05);
-  ArticulationPlanSettings s;
-  s.gear = 1.0;
-  s.limit_rad = 0.9;
-  const ArticulationPlan plan = plan_articulation(g, path.curvature, path.step_m, 0.1, s);
+  const ArticulationPlan plan = plan_segment(g, seg, 1.0, 0.9, 0.1);
   ASSERT_TRUE(plan.solved);
-  double planned_worst = 0.0;
-  for (double e : plan.offset_m) planned_worst = std::max(planned_worst, std::abs(e));
+  const double planned_worst = max_abs(plan.offset_m);
   EXPECT_GT(planned_worst, 0.05) << "the turn should be beyond reach, so the plan leaves the path";
 
   VehicleState x = state_from_trailer(g, {0.0, 0.0, 0.0}, 0.0);
@@ -85,10 +100,52 @@ TEST(ArticulationPlan, IsATrajectoryOfTheVehicleModel) {
     const auto i = std::min(static_cast<std::size_t>(p.s_m / plan.step_m), plan.tractor_curvature_per_m.size() - 1);
     x = rk4_step(g, x, v, plan.tractor_curvature_per_m[i], dt);
   }
-  // The plan's second-order 0.1 m steps against the continuous model
-  // (measured: 1.9 mm, for 155 mm planned; 0.9 mm with 5 cm steps).
+  std::printf("forward replay: planned offsets up to %.1f mm, model within %.2f mm of them\n",
+              1000.0 * planned_worst, 1000.0 * worst_gap);
+  // The plan's second-order 0.1 m steps against the continuous model.
   EXPECT_LT(worst_gap, 0.05 * planned_worst);
   EXPECT_LT(worst_gap, 0.005);
+}
+
+TEST(ArticulationPlan, ReversingPlanIsATrajectoryOfTheVehicleModel) {
+  // The gear = -1 model against the Cartesian one. Reversing open loop
+  // diverges, so drive the plan backwards in time: start from its end state
+  // and go forward with the same tractor curvatures; the kinematic model
+  // retraces a path when the speed changes sign, and forward it is stable.
+  VehicleGeometry g;
+  g.tractor_wheelbase_m = 2.93;
+  g.trailer_wheelbase_m = 6.3;
+  g.hitch_offset_m = 0.14;
+  g.max_steer_rad = 0.6;
+  const PathSegment seg({Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, kHalfPi, 0}, {-19, -25, kHalfPi, 0}}},
+                        "docking");
+  const ArticulationPlan plan = plan_segment(g, seg, -1.0, 0.8, 0.05);
+  ASSERT_TRUE(plan.solved);
+  const double planned_worst = max_abs(plan.offset_m);
+  EXPECT_GT(planned_worst, 0.02) << "the docking turn should be beyond reach at 0.8 rad";
+
+  const std::size_t last = plan.offset_m.size() - 1;
+  const Projection end = seg.at(static_cast<double>(last) * plan.step_m);
+  const double travel = end.heading_rad + kPi;  // reversing: travel = body + pi
+  const Vec2 axle = end.point + plan.offset_m[last] * Vec2{-std::sin(travel), std::cos(travel)};
+  const double body = end.heading_rad + plan.heading_offset_rad[last];
+  VehicleState x = state_from_trailer(g, {axle.x, axle.y, body}, plan.articulation_rad[last]);
+  PathCursor cursor = end.cursor;
+  double worst_gap = 0.0;
+  for (int k = 0; k < 200000; ++k) {
+    const Pose2 a = trailer_axle_pose(g, x);
+    const Projection p = seg.project_near(a.position(), a.heading_rad, cursor);
+    cursor = p.cursor;
+    if (p.s_m < 0.5) break;
+    worst_gap = std::max(worst_gap, std::abs(p.lateral_error_m - lookup(plan.offset_m, plan.step_m, p.s_m)));
+    const auto i = std::min(static_cast<std::size_t>(p.s_m / plan.step_m), last - 1);
+    x = rk4_step(g, x, 1.0, plan.tractor_curvature_per_m[i], 0.002);
+  }
+  std::printf("reversing replay: planned offsets up to %.1f mm, model within %.2f mm of them\n",
+              1000.0 * planned_worst, 1000.0 * worst_gap);
+  // Second order in the plan's step: 11.6, 4.0 and 1.6 mm at 20, 10 and 5 cm.
+  EXPECT_LT(worst_gap, 0.1 * planned_worst);
+  EXPECT_LT(worst_gap, 0.003);
 }
 
 TEST(ArticulationPlan, KeepsItsLimitsAndStart) {
@@ -99,13 +156,21 @@ TEST(ArticulationPlan, KeepsItsLimitsAndStart) {
   s.limit_rad = 0.5;
   s.steer_fraction = 0.8;
   s.start_articulation_rad = 0.05;
+  s.max_steer_change_per_m = 0.3;
   const ArticulationPlan plan = plan_articulation(g, path.curvature, path.step_m, 0.2, s);
   ASSERT_TRUE(plan.solved);
   const double kmax = 0.8 * g.max_curvature_per_m();
+  double fastest = 0.0;
   for (std::size_t i = 0; i < plan.articulation_rad.size(); ++i) {
     EXPECT_LE(std::abs(plan.articulation_rad[i]), 0.5 + 1e-7) << i;
     EXPECT_LE(std::abs(plan.tractor_curvature_per_m[i]), kmax + 1e-7) << i;
+    if (i == 0) continue;
+    const double change = std::abs(std::atan(g.tractor_wheelbase_m * plan.tractor_curvature_per_m[i]) -
+                                   std::atan(g.tractor_wheelbase_m * plan.tractor_curvature_per_m[i - 1]));
+    fastest = std::max(fastest, change / plan.step_m);
   }
+  EXPECT_LE(fastest, 0.3 + 1e-6);
+  EXPECT_GT(fastest, 0.29) << "the turn should need the whole steering rate";
   EXPECT_NEAR(plan.offset_m.front(), 0.0, 1e-9);
   EXPECT_NEAR(plan.heading_offset_rad.front(), 0.0, 1e-9);
   EXPECT_NEAR(plan.articulation_rad.front(), 0.05, 1e-9);
@@ -120,8 +185,8 @@ TEST(ArticulationPlan, StaysOnAPathWithinReach) {
   s.gear = -1.0;
   const ArticulationPlan plan = plan_articulation(g, path.curvature, path.step_m, 0.2, s);
   ASSERT_TRUE(plan.solved);
-  double worst = 0.0;
-  for (double e : plan.offset_m) worst = std::max(worst, std::abs(e));
+  const double worst = max_abs(plan.offset_m);
+  std::printf("within reach: planned offsets up to %.2f mm\n", 1000.0 * worst);
   EXPECT_LT(worst, 2e-3);
   // And the anticipation does not plan there at all.
   const AnticipatedCurvature a(g, seg, 0.8, 1.0, true, true);
@@ -135,27 +200,20 @@ TEST(ArticulationPlan, RefusesTooFewSamples) {
 }
 
 Scenario docking() {
-  // The paper's docking path (scenarios/docking.json), beyond the reach of
-  // its rig at the controller's articulation limit.
-  Scenario sc;
-  sc.name = "docking";
-  sc.vehicle.tractor_wheelbase_m = 2.93;
-  sc.vehicle.trailer_wheelbase_m = 6.3;
-  sc.vehicle.hitch_offset_m = 0.14;
-  sc.vehicle.max_steer_rad = 0.6;
-  sc.vehicle.max_steer_rate_radps = 0.698;
-  sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, kHalfPi, 0}, {-19, -25, kHalfPi, 0}}}};
-  sc.duration_s = 150.0;
-  return sc;
+  // The paper's docking path, beyond the reach of its rig at the
+  // controller's articulation limit.
+  return io::load_scenario_file(std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/docking.json");
 }
 
 TEST(ArticulationPlan, ThePaperControllerDocksCloserWithIt) {
-  // Closed loop on the paper's docking path. Measured: 16 against 77 mm rms,
-  // 43 against 249 mm at worst.
+  // Closed loop on the paper's docking path.
   const Scenario sc = docking();
   Scenario unplanned = sc;
   unplanned.predictive.plan_beyond_reach = false;
   const RunSummary a = run_scenario(sc).summary, b = run_scenario(unplanned).summary;
+  std::printf("docking: lateral rms %.1f mm, max %.1f mm with the plan; %.1f and %.1f without\n",
+              1000.0 * a.lateral_error.rms, 1000.0 * a.lateral_error.max_abs, 1000.0 * b.lateral_error.rms,
+              1000.0 * b.lateral_error.max_abs);
   ASSERT_TRUE(a.reached_end);
   ASSERT_TRUE(b.reached_end);
   EXPECT_EQ(a.corrections, 0);
@@ -166,12 +224,46 @@ TEST(ArticulationPlan, ThePaperControllerDocksCloserWithIt) {
 
 TEST(ArticulationPlan, IsDeterministic) {
   const Scenario sc = docking();
+  const Path path(sc.path);
+  const auto c = make_controller(sc, path);
+  const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
+  ASSERT_TRUE(p && p->anticipation(0) && p->anticipation(0)->planned());
   const RunResult a = run_scenario(sc), b = run_scenario(sc);
   ASSERT_EQ(a.trace.size(), b.trace.size());
   for (std::size_t i = 0; i < a.trace.size(); ++i) {
     ASSERT_EQ(a.trace[i].state.x_m, b.trace[i].state.x_m) << i;
     ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
   }
+}
+
+TEST(ArticulationPlan, PlansAndNmpcSolvesRunFromSeveralThreads) {
+  // IPOPT with Debian's sequential MUMPS aborts the process when two solves
+  // run at once ("PB allocation in DMUMPS_LOAD_INIT", first seen with two
+  // sweep threads planning); the library's IPOPT lock must make it safe.
+  const Scenario sc = docking();
+  const Path path(sc.path);
+  std::atomic<int> planned{0};
+  auto build = [&] {
+    for (int k = 0; k < 3; ++k) {
+      const auto c = make_controller(sc, path);
+      const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
+      if (p && p->anticipation(0) && p->anticipation(0)->planned()) ++planned;
+    }
+  };
+  std::atomic<int> solved{0};
+  auto nmpc = [&] {
+    const auto c = make_controller(sc, path, "nmpc");
+    Measurement m{0.0, state_from_trailer(sc.vehicle, {-1.0, 0.2, 0.0}, 0.0), -1.0, 0.0};
+    c->reset(m);
+    for (int k = 0; k < 10; ++k, m.time_s += 0.02)
+      if (c->step(m).status == ControlStatus::kOk) ++solved;
+  };
+  std::thread a(build), b(build), n(nmpc);
+  a.join();
+  b.join();
+  n.join();
+  EXPECT_EQ(planned.load(), 6);
+  EXPECT_EQ(solved.load(), 10);
 }
 
 }  // namespace

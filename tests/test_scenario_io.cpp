@@ -144,7 +144,8 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"measurement_filter_gain", 0.4},
                      {"reverse_horizon", 1.3},
                      {"hitch_transient", false},
-                     {"articulation_plan", false}};
+                     {"articulation_plan", false},
+                     {"articulation_plan_rate_limit", true}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -177,6 +178,7 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(*p.reverse_horizon_m, 1.3);
   EXPECT_FALSE(p.hitch_transient);
   EXPECT_FALSE(p.plan_beyond_reach);
+  EXPECT_TRUE(p.plan_steer_rate_limit);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
   EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);

@@ -52,9 +52,10 @@ int params_command(const std::vector<std::string>& files) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
       if (!a || !a->planned()) continue;
       const auto& plan = a->plan_summary();
-      std::printf("  articulation plan, path[%zu]          beyond reach: planned offset rms %.1f mm, max %.1f mm "
-                  "(%d IPOPT iterations)\n",
-                  i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m, plan.iterations);
+      std::printf("  articulation plan, path[%zu]          beyond reach: planned offset rms %.1f mm, max %.1f mm; "
+                  "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
+                  i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
+                  plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
     }
   }
   return kExitOk;

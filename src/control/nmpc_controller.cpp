@@ -195,6 +195,13 @@ struct NmpcController::Solver {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<NmpcTnlp> nlp;
   bool optimized = false;  ///< OptimizeTNLP has run once: later solves may reuse its structures
+  // Destroying the application frees MUMPS: under the lock too, also when a
+  // throwing constructor unwinds.
+  ~Solver() {
+    const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());
+    nlp = nullptr;
+    app = nullptr;
+  }
 };
 
 // ---- the controller ---------------------------------------------------------
@@ -241,10 +248,7 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   solver_->nlp = new NmpcTnlp(tr_);
 }
 
-NmpcController::~NmpcController() {
-  const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());
-  solver_.reset();
-}
+NmpcController::~NmpcController() = default;
 
 void NmpcController::on_reset() {
   have_plan_ = false;
@@ -415,6 +419,8 @@ bool NmpcController::solve(bool cold, double shift_s, double& steer_out, double&
   ++stats_.solves;
   if (!warm) ++stats_.cold_starts;
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp(&nlp);
+  // Another thread's solve or articulation plan can hold the lock: the wall
+  // time of this solve then includes the wait, its CPU time does not.
   std::unique_lock<std::mutex> lock(detail::ipopt_mutex());
   // Same structure every time: after the first solve IPOPT reuses its
   // algorithm objects (bit-identical results, a few percent faster).

@@ -119,9 +119,19 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
     // Indexed like the progress steer() receives: the tracked path, retry legs included.
     const Path& tracked = tracked_path();
     anticipation_.reserve(tracked.segment_count());
-    for (std::size_t i = 0; i < tracked.segment_count(); ++i)
+    for (std::size_t i = 0; i < tracked.segment_count(); ++i) {
+      // A retry's approach leg repeats the final segment when the retry
+      // distance covers all of it: reuse that profile, plan included.
+      std::size_t same = 0;
+      while (same < i && !(tracked.segment(same).spec() == tracked.segment(i).spec())) ++same;
+      if (same < i) {
+        anticipation_.push_back(anticipation_[same]);
+        continue;
+      }
       anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
-                                 p_.hitch_transient, p_.plan_beyond_reach);
+                                 p_.hitch_transient, p_.plan_beyond_reach,
+                                 p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0);
+    }
   }
 }
 

@@ -558,7 +558,8 @@ class ScenarioParser {
                           "max_desired_articulation", "correction_enter", "correction_exit",
                           "correction_trigger", "max_accel", "max_decel", "creep_speed", "stop_tolerance",
                           "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
-                          "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "prediction_integrator",
+                          "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "articulation_plan_rate_limit",
+                          "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
                           "retry_distance", "measurement_filter_gain"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
@@ -584,6 +585,8 @@ class ScenarioParser {
       p.hitch_transient = boolean(*v, "controller.hitch_transient");
     if (const json* v = r.optional("articulation_plan"))
       p.plan_beyond_reach = boolean(*v, "controller.articulation_plan");
+    if (const json* v = r.optional("articulation_plan_rate_limit"))
+      p.plan_steer_rate_limit = boolean(*v, "controller.articulation_plan_rate_limit");
     if (const json* v = r.optional("prediction_integrator"))
       p.prediction_integrator = string(*v, "controller.prediction_integrator");
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");

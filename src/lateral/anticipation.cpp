@@ -74,7 +74,7 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
                                            double limit_rad, double rate_fraction, bool hitch_transient,
-                                           bool plan_beyond_reach) {
+                                           bool plan_beyond_reach, double cruise_speed_mps) {
   if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
     throw std::invalid_argument("anticipation: must be in [0, 1]");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
@@ -129,7 +129,13 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   ps.gear = gear;
   ps.limit_rad = limit_rad;
   ps.steer_fraction = rate_fraction;
-  ps.start_articulation_rad = articulation_rad_.front();
+  // The path's own articulation where the segment starts: after a cusp the
+  // vehicle arrives with the previous segment's end, not with the profile's
+  // early rise.
+  ps.start_articulation_rad = std::clamp(unclamped.front(), -limit_rad, limit_rad);
+  // The actuator's rate at the cruise speed, per metre of the trailer's
+  // travel (about the tractor's, to the trailer-speed factor cos phi + M k sin phi).
+  if (cruise_speed_mps > 0.0) ps.max_steer_change_per_m = g.max_steer_rate_radps / cruise_speed_mps;
   const ArticulationPlan plan = plan_articulation(g, path_curvature, step_m_, plan_step_m(g), ps);
   if (!plan.solved) return;
   double sum_sq = 0.0;
@@ -139,6 +145,13 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   }
   plan_summary_.offset_rms_m = std::sqrt(sum_sq / static_cast<double>(plan.offset_m.size()));
   plan_summary_.iterations = plan.iterations;
+  plan_summary_.solve_time_ms = plan.solve_time_ms;
+  for (std::size_t i = 0; i + 1 < plan.tractor_curvature_per_m.size(); ++i)
+    plan_summary_.max_steer_change_per_m =
+        std::max(plan_summary_.max_steer_change_per_m,
+                 std::abs(std::atan(g.tractor_wheelbase_m * plan.tractor_curvature_per_m[i + 1]) -
+                          std::atan(g.tractor_wheelbase_m * plan.tractor_curvature_per_m[i])) /
+                     plan.step_m);
   offset_m_.resize(n);
   heading_offset_rad_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -153,9 +166,10 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
 
 
 AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) const {
-  if (!planned()) return {};
+  if (offset_m_.size() < 2) return {};
   // One index for both tables: the lookup runs at every predicted step.
-  const double x = std::clamp(s_m / step_m_, 0.0, static_cast<double>(offset_m_.size() - 1));
+  double x = std::clamp(s_m / step_m_, 0.0, static_cast<double>(offset_m_.size() - 1));
+  if (!(x >= 0.0)) x = 0.0;
   const auto i = std::min(static_cast<std::size_t>(x), offset_m_.size() - 2);
   const double f = x - static_cast<double>(i);
   return {offset_m_[i] + f * (offset_m_[i + 1] - offset_m_[i]),

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 
 namespace hitchpilot {
@@ -21,7 +22,7 @@ constexpr double kInf = 1e20;  // beyond IPOPT's nlp_*_bound_inf (1e19): no boun
 constexpr int kVars = 4;       // per node: e, psi, phi, kappa_1
 constexpr int kRows = 3;       // per interval: e, psi, phi continuity
 // A long segment gets a coarser grid rather than a solve that takes seconds
-// (about 0.3 ms per node on the reference machine, docs/controller.md).
+// (a 1.2 km zigzag at this cap: 34 iterations, about 1 s).
 constexpr std::size_t kMaxNodes = 1500;
 
 using Dual = ad::Dual2<4>;  // e, psi, phi, kappa_1 of one node
@@ -70,8 +71,10 @@ class PlanTnlp final : public Ipopt::TNLP {
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = kVars * nodes_;
-    m = kRows * (nodes_ - 1);
-    nnz_jac = (nodes_ - 1) * (kRows * kVars + kRows);
+    // Continuity, then one row per interval for the steering rate: the change
+    // of road-wheel angle over the interval.
+    m = (kRows + 1) * (nodes_ - 1);
+    nnz_jac = (nodes_ - 1) * (kRows * kVars + kRows + 2);
     nnz_h = 10 * nodes_ + (nodes_ - 1);
     style = C_STYLE;
     return true;
@@ -91,7 +94,10 @@ class PlanTnlp final : public Ipopt::TNLP {
     xl[0] = xu[0] = 0.0;
     xl[1] = xu[1] = 0.0;
     xl[2] = xu[2] = std::clamp(s_.start_articulation_rad, -s_.limit_rad, s_.limit_rad);
-    for (Index r = 0; r < m; ++r) gl[r] = gu[r] = 0.0;
+    const Index continuity = kRows * (nodes_ - 1);
+    for (Index r = 0; r < continuity; ++r) gl[r] = gu[r] = 0.0;
+    const double step_change = s_.max_steer_change_per_m > 0.0 ? s_.max_steer_change_per_m * h_ : kInf;
+    for (Index r = continuity; r < m; ++r) gl[r] = -step_change, gu[r] = step_change;
     return true;
   }
 
@@ -136,6 +142,7 @@ class PlanTnlp final : public Ipopt::TNLP {
       const Number* b = a + kVars;
       const auto d = increment<double>(a[0], a[1], a[2], a[3], i);
       for (int r = 0; r < kRows; ++r) c[kRows * i + r] = b[r] - a[r] - d[static_cast<std::size_t>(r)];
+      c[kRows * (nodes_ - 1) + i] = steer(b[3]) - steer(a[3]);
     }
     return true;
   }
@@ -148,6 +155,10 @@ class PlanTnlp final : public Ipopt::TNLP {
           for (int v = 0; v < kVars; ++v) rows[t] = kRows * i + r, cols[t] = kVars * i + v, ++t;
           rows[t] = kRows * i + r, cols[t] = kVars * (i + 1) + r, ++t;
         }
+      for (Index i = 0; i + 1 < nodes_; ++i) {
+        rows[t] = kRows * (nodes_ - 1) + i, cols[t] = kVars * i + 3, ++t;
+        rows[t] = kRows * (nodes_ - 1) + i, cols[t] = kVars * (i + 1) + 3, ++t;
+      }
       return true;
     }
     for (Index i = 0; i + 1 < nodes_; ++i) {
@@ -157,6 +168,10 @@ class PlanTnlp final : public Ipopt::TNLP {
           values[t++] = (v == r ? -1.0 : 0.0) - d[static_cast<std::size_t>(r)].g[static_cast<std::size_t>(v)];
         values[t++] = 1.0;
       }
+    }
+    for (Index i = 0; i + 1 < nodes_; ++i) {
+      values[t++] = -steer_slope(w[kVars * i + 3]);
+      values[t++] = steer_slope(w[kVars * (i + 1) + 3]);
     }
     return true;
   }
@@ -188,6 +203,11 @@ class PlanTnlp final : public Ipopt::TNLP {
             block[static_cast<std::size_t>(q)] += l * d[static_cast<std::size_t>(r)].h[static_cast<std::size_t>(q)];
         }
       }
+      // The steering-rate row of interval i holds steer(kappa_{i+1}) - steer(kappa_i).
+      const Index rate_rows = kRows * (nodes_ - 1);
+      const double kappa = w[kVars * i + 3];
+      if (i + 1 < nodes_) block[ad::tri(3, 3)] -= lambda[rate_rows + i] * steer_curvature(kappa);
+      if (i > 0) block[ad::tri(3, 3)] += lambda[rate_rows + i - 1] * steer_curvature(kappa);
       for (double v : block) values[t++] = v;
       if (i + 1 < nodes_) values[t++] = -obj_factor * 2.0 * ws2;
     }
@@ -203,9 +223,9 @@ class PlanTnlp final : public Ipopt::TNLP {
   }
 
  private:
-  // Trapezoid-like weights, with the end weighted as if the trailer had a
-  // trailer wheelbase more of the final heading to run: the segment's end is
-  // where the trailer must be on the path.
+  // Trapezoid weights, and the end's error counted as if it lasted one more
+  // trailer wheelbase: the segment's end (a dock, a cusp) is where the
+  // trailer must be on the path, and the next segment starts from there.
   double weight(Index i) const {
     if (i + 1 == nodes_) return 0.5 * h_ + model_.g.trailer_wheelbase_m;
     return i == 0 ? 0.5 * h_ : h_;
@@ -227,6 +247,17 @@ class PlanTnlp final : public Ipopt::TNLP {
     const Number* a = w + kVars * i;
     return increment<Dual>(Dual::variable(a[0], 0), Dual::variable(a[1], 1), Dual::variable(a[2], 2),
                            Dual::variable(a[3], 3), i);
+  }
+
+  // Road-wheel angle of a tractor curvature, and its first two derivatives.
+  double steer(double kappa) const { return std::atan(model_.g.tractor_wheelbase_m * kappa); }
+  double steer_slope(double kappa) const {
+    const double L1 = model_.g.tractor_wheelbase_m, q = L1 * kappa;
+    return L1 / (1.0 + q * q);
+  }
+  double steer_curvature(double kappa) const {
+    const double L1 = model_.g.tractor_wheelbase_m, q = L1 * kappa, d = 1.0 + q * q;
+    return -2.0 * L1 * L1 * q / (d * d);
   }
 
   Frenet model_;
@@ -263,6 +294,7 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   guess[2] = std::clamp(s.start_articulation_rad, -s.limit_rad, s.limit_rad);
 
   const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());
+  const auto t0 = std::chrono::steady_clock::now();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(false, false);
   Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
   o->SetIntegerValue("print_level", 0);
@@ -282,6 +314,7 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;
   out.solved = true;
+  out.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   out.step_m = h;
   out.articulation_rad.resize(nodes);
   out.offset_m.resize(nodes);

@@ -78,12 +78,10 @@ double TrailerLateralStage::desired_articulation(const LateralInput& in) const {
   double travel_curvature;
   if (in.anticipation && in.anticipation->planned()) {
     // The law holds the control point to the plan's feasible offset from the
-    // path, not to the path (anticipation.hpp); a leading control point sits
-    // lead * sin(psi) off the axle's offset.
+    // path, not to the path (anticipation.hpp).
     LateralInput planned = in;
     const AnticipatedCurvature::PlannedOffset d = in.anticipation->offset_at(in.at_point.s_m);
-    const double lead = in.control_lead_m == 0.0 ? 0.0 : in.control_lead_m * std::sin(d.heading_rad);
-    planned.at_point.lateral_error_m -= d.offset_m + lead;
+    planned.at_point.lateral_error_m -= d.offset_m;
     planned.at_point.heading_error_rad -= d.heading_rad;
     travel_curvature = law_->travel_curvature(planned);
   } else {

@@ -81,8 +81,10 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, const std::vector<std::si
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
   std::size_t done = 0;
-  // IPOPT 3.11 (Debian 12) with MUMPS makes no thread-safety promise; nmpc
-  // runs take turns while the other controllers keep every thread busy.
+  // Every IPOPT call of the library holds one lock (src/core/ipopt_lock.hpp);
+  // nmpc runs, which are IPOPT calls all through, take turns as whole runs so
+  // that their solve times are not spread by waits, while the other
+  // controllers keep every thread busy.
   static std::mutex nmpc_mutex;
 
   auto work = [&] {

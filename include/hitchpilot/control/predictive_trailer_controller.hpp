@@ -69,6 +69,11 @@ struct PredictiveParams {
   /// (lateral/articulation_plan.hpp) instead of the anticipation's profile
   /// alone. Needs anticipation > 0.
   bool plan_beyond_reach = true;
+  /// Bound the plan's steering rate by the actuator's at the cruise speed.
+  /// Off by default: the plan is a reference for the feedback, and the
+  /// bounded plan leaves the tracking's lag uncompensated; it tracked worse
+  /// on the docking path at 1 and 2 m/s on both plants (docs/controller.md).
+  bool plan_steer_rate_limit = false;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and

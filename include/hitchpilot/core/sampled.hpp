@@ -8,10 +8,12 @@
 
 namespace hitchpilot {
 
-/// Linear interpolation of `table` at s_m, clamped to its ends. `table` must
-/// not be empty and step_m must be > 0. Allocation-free.
+/// Linear interpolation of `table` at s_m, clamped to its ends (a NaN s_m
+/// reads the first value). `table` must not be empty and step_m must be > 0.
+/// Allocation-free.
 inline double interpolate_uniform(const std::vector<double>& table, double step_m, double s_m) {
-  const double x = std::clamp(s_m / step_m, 0.0, static_cast<double>(table.size() - 1));
+  double x = std::clamp(s_m / step_m, 0.0, static_cast<double>(table.size() - 1));
+  if (!(x >= 0.0)) x = 0.0;  // NaN: the cast below would be undefined
   const auto i = std::min(static_cast<std::size_t>(x), table.size() - 1);
   if (i + 1 >= table.size()) return table.back();
   const double f = x - static_cast<double>(i);

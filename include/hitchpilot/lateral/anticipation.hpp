@@ -73,14 +73,20 @@ class AnticipatedCurvature {
   /// plan_articulation() for the segment instead and keep its articulation
   /// and its planned offsets (articulation_plan.hpp); on a solver failure the
   /// rate passes' profile stays.
+  /// cruise_speed_mps > 0 bounds the plan's steering rate by the vehicle's
+  /// max_steer_rate at that speed; 0 plans without that bound.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
-                       double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false);
+                       double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false,
+                       double cruise_speed_mps = 0.0);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
   /// True when the profile is a plan with offsets from the path.
   bool planned() const { return !offset_m_.empty(); }
-  /// The plan's offset of the trailer axle left of the travel direction, and
-  /// its travel heading minus the path's; zeros unless planned().
+  /// The plan's offset left of the travel direction and its travel heading
+  /// minus the path's, at arc length s_m; zeros unless planned(). Like the
+  /// whole profile, the plan treats the point that tracks the path as the
+  /// trailer axle: exact for a control point at the axle, and for one ahead
+  /// or behind it the same profile is read at that point's own arc length.
   struct PlannedOffset {
     double offset_m = 0.0;
     double heading_rad = 0.0;
@@ -91,7 +97,9 @@ class AnticipatedCurvature {
   struct PlanSummary {
     double offset_rms_m = 0.0;
     double offset_max_m = 0.0;
+    double max_steer_change_per_m = 0.0;  ///< road-wheel angle, rad per metre of travel
     int iterations = 0;
+    double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
   };
   const PlanSummary& plan_summary() const { return plan_summary_; }
 

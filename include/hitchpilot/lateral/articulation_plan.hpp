@@ -23,6 +23,9 @@ struct ArticulationPlanSettings {
   double limit_rad = 0.8;            ///< |phi| at most, > 0
   double steer_fraction = 1.0;       ///< share of the tractor's curvature reach in (0, 1]
   double start_articulation_rad = 0.0;
+  /// Largest change of the road-wheel angle per metre of the trailer's
+  /// travel, from the steering rate limit at the cruise speed (rad/m); 0: none.
+  double max_steer_change_per_m = 0.0;
   /// Weight of the trailer's heading error against its lateral offset, in
   /// metres per radian: the cost is the integral of e^2 + (w psi)^2 over s.
   double heading_weight_m = 0.5;
@@ -41,13 +44,15 @@ struct ArticulationPlan {
   std::vector<double> heading_offset_rad;   ///< trailer's travel heading minus the path's
   std::vector<double> tractor_curvature_per_m;
   int iterations = 0;
+  double solve_time_ms = 0.0;  ///< wall clock of the whole solve (a diagnostic; not part of the result)
 };
 
 /// Plans the trailer axle's motion along a segment whose travel curvature
 /// (d travel heading / ds, the knot convention) is `path_curvature_per_m[i]`
 /// at s = i * table_step_m: the kinematic model (algorithm.md, section 1) in
 /// the path's Frenet frame, the tractor curvature as the control within
-/// +-steer_fraction * kappa_max, |phi| <= limit_rad, e = psi = 0 and
+/// +-steer_fraction * kappa_max and its road-wheel angle changing by at most
+/// max_steer_change_per_m per metre, |phi| <= limit_rad, e = psi = 0 and
 /// phi = start_articulation_rad at s = 0, solved by IPOPT on a grid of about
 /// plan_step_m. Allocates; deterministic for the same input.
 ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<double>& path_curvature_per_m,

@@ -20,11 +20,13 @@ struct Knot {
   double y_m = 0.0;
   double heading_rad = 0.0;
   double curvature_per_m = 0.0;
+  bool operator==(const Knot&) const = default;
 };
 
 struct SegmentSpec {
   Direction direction = Direction::kForward;
   std::vector<Knot> knots;
+  bool operator==(const SegmentSpec&) const = default;
 };
 
 /// The same curve driven the other way, in the other gear: knots in reverse
