@@ -847,9 +847,13 @@ class ScenarioParser {
       const auto [member, reason] = split_reason(e.what());
       fail(member.empty() ? std::string("controller") : controller_field(member), reason);
     }
-    // A controller or plant may check more than the shared parameters.
+    // A controller or plant may check more than the shared parameters. The
+    // articulation plan checks nothing (a failed plan falls back) and costs
+    // tens of ms per segment: the probe is built without it.
     try {
-      (void)make_controller(sc, *built);
+      Scenario probe = sc;
+      probe.predictive.plan_beyond_reach = false;
+      (void)make_controller(probe, *built);
     } catch (const std::exception& e) {
       const auto [member, reason] = split_reason(e.what());
       fail(member.empty() || member == "controller" ? std::string("controller") : controller_field(member),
