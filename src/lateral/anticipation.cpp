@@ -19,7 +19,6 @@ constexpr double kPlanShortfallRad = 1e-3;
 // fine against the distance over which the articulation settles.
 double plan_step_m(const VehicleGeometry& g) { return std::clamp(0.05 * g.trailer_wheelbase_m, 0.05, 0.2); }
 
-
 }  // namespace
 
 std::vector<double> path_articulation_profile(const VehicleGeometry& g, const std::vector<double>& kb,
@@ -163,7 +162,6 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
     heading_offset_rad_[i] = interpolate_uniform(plan.heading_offset_rad, plan.step_m, s);
   }
 }
-
 
 AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) const {
   if (offset_m_.size() < 2) return {};
