@@ -67,7 +67,6 @@ class PlanTnlp final : public Ipopt::TNLP {
 
   std::vector<double> x;
   bool finalized = false;
-  Ipopt::SolverReturn status = Ipopt::INTERNAL_ERROR;
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = kVars * nodes_;
@@ -214,10 +213,9 @@ class PlanTnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn st, Index n, const Number* w, const Number*, const Number*, Index,
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* w, const Number*, const Number*, Index,
                          const Number*, const Number*, Number, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
-    status = st;
     x.assign(w, w + n);
     finalized = true;
   }
@@ -268,7 +266,6 @@ class PlanTnlp final : public Ipopt::TNLP {
   Index nodes_ = 0;
 };
 
-
 }  // namespace
 
 ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<double>& path_curvature,
@@ -299,7 +296,7 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
   o->SetIntegerValue("print_level", 0);
   o->SetStringValue("sb", "yes");
-    o->SetIntegerValue("max_iter", s.max_iterations);
+  o->SetIntegerValue("max_iter", s.max_iterations);
   o->SetNumericValue("tol", 1e-7);
   o->SetNumericValue("acceptable_tol", 1e-5);
   o->SetIntegerValue("mumps_permuting_scaling", 0);
