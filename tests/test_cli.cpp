@@ -180,6 +180,37 @@ TEST(Cli, ValidateReportsEachFile) {
   EXPECT_NE(mixed.err.find("error: " + bad.string() + ": path[0].knots[1]: "), std::string::npos) << mixed.err;
 }
 
+TEST(Cli, ParamsPrintsTheNmpcParametersTheScenarioGives) {
+  TempDir tmp;
+  const fs::path scenario = write_file(
+      tmp.path(), "nmpc.json",
+      with(kGoodScenario, "\"duration\": 10.0",
+           "\"duration\": 10.0, \"controller\": {\"name\": \"nmpc\", \"nmpc\": {\"horizon\": 3.5, "
+           "\"horizon_steps\": 14, \"weights\": {\"steer_rate\": 0.03}}}"));
+  const CliResult r = run_cli({"params", scenario.string()}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("3.500 s = 14 intervals of 0.250 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("steer_rate                  0.03 "), std::string::npos) << r.out;
+  // The paper's controller prints no NMPC block unless asked.
+  const fs::path plain = write_file(tmp.path(), "plain.json", kGoodScenario);
+  EXPECT_EQ(run_cli({"params", plain.string()}, tmp.path()).out.find("nmpc (peer)"), std::string::npos);
+  EXPECT_NE(run_cli({"params", plain.string(), "--nmpc"}, tmp.path()).out.find("nmpc (peer)"), std::string::npos);
+}
+
+TEST(Cli, BadNmpcParameterExitsTwoNamingItAndCreatesNoOutput) {
+  TempDir tmp;
+  const fs::path scenario = write_file(
+      tmp.path(), "nmpc.json",
+      with(kGoodScenario, "\"duration\": 10.0",
+           "\"duration\": 10.0, \"controller\": {\"nmpc\": {\"solver\": {\"max_iter\": 0}}}"));
+  const fs::path out = tmp.path() / "out";
+  // The paper's controller runs this file, but compare may run the NMPC on it: it is refused either way.
+  const CliResult r = run_cli({"run", scenario.string(), "--out", out.string()}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(scenario.string() + ": controller.nmpc.solver.max_iter: "), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Cli, ListPrintsControllersAndPlants) {
   TempDir tmp;
   const CliResult r = run_cli({"list"}, tmp.path());

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/io/run_output.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
@@ -198,6 +199,85 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_EQ(sc.plant, "kinematic");
   EXPECT_DOUBLE_EQ(sc.kinematic.step_s, 0.001);
   EXPECT_DOUBLE_EQ(sc.kinematic.max_accel_mps2, 0.8);
+}
+
+TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
+  json j = minimal();
+  j["controller"] = {{"name", "nmpc"},
+                     {"nmpc",
+                      {{"horizon_steps", 20},
+                       {"horizon", 4.0},
+                       {"substeps", 2},
+                       {"max_articulation", 1.0},
+                       {"curvature_corrected_errors", false},
+                       {"predict_speed_profile", false},
+                       {"steady_state_references", false},
+                       {"plan_from_command", false},
+                       {"command_anchor", 0.5},
+                       {"weights",
+                        {{"lateral", 3.0},
+                         {"heading", 4.0},
+                         {"steer_rate", 0.05},
+                         {"terminal_lateral", 11.0},
+                         {"terminal_heading", 21.0},
+                         {"terminal_articulation", 0.5}}},
+                       {"solver",
+                        {{"max_iter", 50},
+                         {"tolerance", 1e-5},
+                         {"acceptable_tolerance", 1e-3},
+                         {"max_cpu_time", 2.0},
+                         {"warm_start", false},
+                         {"warm_start_mu", 1e-6},
+                         {"exact_hessian", false}}}}}};
+  const hitchpilot::Scenario sc = parse(j);
+  EXPECT_EQ(sc.controller, "nmpc");
+  const hitchpilot::NmpcParams& p = sc.nmpc;
+  EXPECT_EQ(p.horizon_steps, 20);
+  EXPECT_DOUBLE_EQ(*p.horizon_s, 4.0);
+  EXPECT_EQ(p.substeps, 2);
+  EXPECT_DOUBLE_EQ(*p.max_articulation_rad, 1.0);
+  EXPECT_FALSE(p.curvature_corrected_errors);
+  EXPECT_FALSE(p.predict_speed_profile);
+  EXPECT_FALSE(p.steady_state_references);
+  EXPECT_FALSE(p.plan_from_command);
+  EXPECT_DOUBLE_EQ(p.command_anchor_s, 0.5);
+  EXPECT_DOUBLE_EQ(p.weights.lateral, 3.0);
+  EXPECT_DOUBLE_EQ(p.weights.heading, 4.0);
+  EXPECT_DOUBLE_EQ(p.weights.steer_rate, 0.05);
+  EXPECT_DOUBLE_EQ(p.weights.terminal_lateral, 11.0);
+  EXPECT_DOUBLE_EQ(p.weights.terminal_heading, 21.0);
+  EXPECT_DOUBLE_EQ(p.weights.terminal_articulation, 0.5);
+  EXPECT_EQ(p.solver.max_iter, 50);
+  EXPECT_DOUBLE_EQ(p.solver.tolerance, 1e-5);
+  EXPECT_DOUBLE_EQ(p.solver.acceptable_tolerance, 1e-3);
+  EXPECT_DOUBLE_EQ(p.solver.max_cpu_time_s, 2.0);
+  EXPECT_FALSE(p.solver.warm_start);
+  EXPECT_DOUBLE_EQ(p.solver.warm_start_mu, 1e-6);
+  EXPECT_FALSE(p.solver.exact_hessian);
+  // Left out, every field keeps the library's default.
+  json d = minimal();
+  d["controller"] = {{"nmpc", json::object()}};
+  const hitchpilot::NmpcParams q = parse(d).nmpc, def;
+  EXPECT_EQ(q.horizon_steps, def.horizon_steps);
+  EXPECT_FALSE(q.horizon_s.has_value());
+  EXPECT_DOUBLE_EQ(q.weights.lateral, def.weights.lateral);
+  EXPECT_EQ(q.solver.max_iter, def.solver.max_iter);
+}
+
+TEST(ScenarioIo, NmpcFieldsReachTheBuiltController) {
+  json j = minimal();
+  j["controller"] = {{"name", "nmpc"},
+                     {"nmpc", {{"horizon_steps", 12}, {"horizon", 3.0}, {"weights", {{"terminal_lateral", 7.5}}}}}};
+  const hitchpilot::Scenario sc = parse(j);
+  const hitchpilot::Path path(sc.path);
+  const auto c = hitchpilot::make_controller(sc, path);
+  const auto* n = dynamic_cast<const hitchpilot::NmpcController*>(c.get());
+  ASSERT_NE(n, nullptr);
+  EXPECT_EQ(n->params().horizon_steps, 12);
+  EXPECT_DOUBLE_EQ(*n->params().horizon_s, 3.0);
+  EXPECT_DOUBLE_EQ(n->params().weights.terminal_lateral, 7.5);
+  // The scenario's speed and tracking settings are the NMPC's too.
+  EXPECT_DOUBLE_EQ(n->params().tracking.speed.cruise_mps, sc.speed_mps);
 }
 
 TEST(ScenarioIo, DynamicPlantAndMeasurementFieldsMapOntoTheScenario) {
@@ -424,6 +504,35 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.hitch_transient"},
       {"plan_not_bool", [](json& j) { j["controller"] = {{"articulation_plan", "yes"}}; },
        "controller.articulation_plan"},
+      {"nmpc_not_object", [](json& j) { j["controller"] = {{"nmpc", 3}}; }, "controller.nmpc"},
+      {"nmpc_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"horizont", 3.0}}}}; }, "controller.nmpc.horizont"},
+      {"nmpc_weight_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"lat", 1.0}}}}}}; },
+       "controller.nmpc.weights.lat"},
+      {"nmpc_negative_weight", [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"heading", -1.0}}}}}}; },
+       "controller.nmpc.weights.heading"},
+      {"nmpc_zero_steer_rate_weight",
+       [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"steer_rate", 0.0}}}}}}; },
+       "controller.nmpc.weights.steer_rate"},
+      {"nmpc_one_step", [](json& j) { j["controller"] = {{"nmpc", {{"horizon_steps", 1}}}}; },
+       "controller.nmpc.horizon_steps"},
+      {"nmpc_fractional_steps", [](json& j) { j["controller"] = {{"nmpc", {{"horizon_steps", 2.5}}}}; },
+       "controller.nmpc.horizon_steps"},
+      {"nmpc_zero_horizon", [](json& j) { j["controller"] = {{"nmpc", {{"horizon", 0.0}}}}; },
+       "controller.nmpc.horizon"},
+      {"nmpc_horizon_needs_too_many_substeps", [](json& j) { j["controller"] = {{"nmpc", {{"horizon", 500.0}}}}; },
+       "controller.nmpc.horizon"},
+      {"nmpc_negative_substeps", [](json& j) { j["controller"] = {{"nmpc", {{"substeps", -1}}}}; },
+       "controller.nmpc.substeps"},
+      {"nmpc_articulation_beyond_vehicle", [](json& j) { j["controller"] = {{"nmpc", {{"max_articulation", 3.0}}}}; },
+       "controller.nmpc.max_articulation"},
+      {"nmpc_not_bool", [](json& j) { j["controller"] = {{"nmpc", {{"plan_from_command", 1}}}}; },
+       "controller.nmpc.plan_from_command"},
+      {"nmpc_solver_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"solver", {{"linear_solver", "ma27"}}}}}}; },
+       "controller.nmpc.solver.linear_solver"},
+      {"nmpc_zero_iterations", [](json& j) { j["controller"] = {{"nmpc", {{"solver", {{"max_iter", 0}}}}}}; },
+       "controller.nmpc.solver.max_iter"},
+      {"nmpc_zero_tolerance", [](json& j) { j["controller"] = {{"nmpc", {{"solver", {{"tolerance", 0.0}}}}}}; },
+       "controller.nmpc.solver.tolerance"},
       {"negative_max_accel", [](json& j) { j["controller"] = {{"max_accel", -1.0}}; }, "controller.max_accel"},
       {"zero_max_decel", [](json& j) { j["controller"] = {{"max_decel", 0.0}}; }, "controller.max_decel"},
       {"correction_fraction_above_one", [](json& j) { j["controller"] = {{"correction_speed_fraction", 1.5}}; },

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli_common.hpp"
+#include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 
@@ -15,7 +16,31 @@ namespace {
 const char* to_string(Averaging a) { return a == Averaging::kMean ? "mean" : "terminal-articulation"; }
 const char* to_string(CorrectionTrigger t) { return t == CorrectionTrigger::kShrink ? "shrink" : "absolute"; }
 
-int params_command(const std::vector<std::string>& files) {
+void print_nmpc(const Scenario& sc) {
+  NmpcParams p = sc.nmpc;
+  p.tracking = sc.predictive.tracking;
+  p.tracking.speed.cruise_mps = sc.speed_mps;
+  const NmpcParams r = p.resolved(sc.vehicle);
+  const NmpcWeights& w = r.weights;
+  const NmpcSolverOptions& o = r.solver;
+  std::printf("  nmpc (peer)\n");
+  std::printf("    horizon                             %.3f s = %d intervals of %.3f s, %d RK4 substeps each\n",
+              *r.horizon_s, r.horizon_steps, r.step_s(), r.substeps);
+  std::printf("    max_articulation                    %.3f rad (at the nodes)\n", *r.max_articulation_rad);
+  std::printf("    weights lateral / heading           %g /m^2 s, %g /rad^2 s\n", w.lateral, w.heading);
+  std::printf("    weights steer_rate                  %g /(rad/s)^2 s\n", w.steer_rate);
+  std::printf("    weights terminal lat / head / art   %g /m^2, %g /rad^2, %g /rad^2\n", w.terminal_lateral,
+              w.terminal_heading, w.terminal_articulation);
+  std::printf("    solver                              max_iter %d, tol %g, acceptable_tol %g, %s Hessian, %s\n",
+              o.max_iter, o.tolerance, o.acceptable_tolerance, o.exact_hessian ? "exact" : "quasi-Newton",
+              o.warm_start ? "warm start" : "cold start");
+  std::printf("    references                          %s errors, %s, %s speed\n",
+              r.curvature_corrected_errors ? "curvature-corrected" : "tangent-line",
+              r.steady_state_references ? "steady-state references" : "tractor-speed references",
+              r.predict_speed_profile ? "profiled" : "constant");
+}
+
+int params_command(const std::vector<std::string>& files, bool nmpc) {
   for (const std::string& f : files) {
     hitchpilot::Scenario sc;
     try {
@@ -57,6 +82,7 @@ int params_command(const std::vector<std::string>& files) {
                   i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
                   plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
     }
+    if (nmpc || sc.controller == "nmpc") print_nmpc(sc);
   }
   return kExitOk;
 }
@@ -65,13 +91,16 @@ int params_command(const std::vector<std::string>& files) {
 
 void add_params_command(CLI::App& app, Action& action) {
   auto files = std::make_shared<std::vector<std::string>>();
+  auto nmpc = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "params", "Print the paper's controller parameters for scenarios, with the derived defaults filled in");
   cmd->add_option("scenarios", *files, "Scenario files (JSON)")->required()->type_name("SCENARIO.json");
+  cmd->add_flag("--nmpc", *nmpc,
+                "Also print the NMPC peer's parameters (printed anyway when the scenario's controller is nmpc)");
   cmd->footer(std::string("Every parameter left out of a scenario is derived from its vehicle geometry and\n"
                           "speed (docs/controller.md explains each rule); this shows the values a run uses.\n") +
               kUnitsText);
-  cmd->callback([&action, files] { action = [files] { return params_command(*files); }; });
+  cmd->callback([&action, files, nmpc] { action = [files, nmpc] { return params_command(*files, *nmpc); }; });
 }
 
 }  // namespace hitchpilot::cli

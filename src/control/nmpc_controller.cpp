@@ -58,8 +58,14 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
     r.horizon_s = std::max(along_m / cruise, 3.0 * sweep_s);
   }
   require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0, "horizon", "must be > 0 s");
-  if (r.substeps == 0) r.substeps = std::max(1, static_cast<int>(std::ceil(cruise * r.step_s() / 0.25 - 1e-9)));
-  require(r.substeps >= 1 && r.substeps <= 50, "substeps", "must be 0 (auto) or in [1, 50]");
+  require(r.substeps >= 0 && r.substeps <= 50, "substeps", "must be 0 (auto) or in [1, 50]");
+  if (r.substeps == 0) {
+    const double auto_substeps = std::ceil(cruise * r.step_s() / 0.25 - 1e-9);
+    require(auto_substeps <= 50.0, "horizon",
+            "too long for its horizon_steps: each shooting interval would need more than 50 RK4 substeps of "
+            "0.25 m; give a shorter horizon or more horizon_steps");
+    r.substeps = std::max(1, static_cast<int>(auto_substeps));
+  }
   if (!r.max_articulation_rad) r.max_articulation_rad = 0.9 * g.max_articulation();
   require(std::isfinite(*r.max_articulation_rad) && *r.max_articulation_rad > 0.0 &&
               *r.max_articulation_rad <= g.max_articulation(),
@@ -67,13 +73,15 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
   require(std::isfinite(r.control_period_s) && r.control_period_s > 0.0, "control_period", "must be > 0");
   require(std::isfinite(r.command_anchor_s) && r.command_anchor_s >= 0.0, "command_anchor", "must be >= 0 s");
   const NmpcWeights& w = r.weights;
-  require(finite_nonnegative(w.lateral) && finite_nonnegative(w.heading) && finite_nonnegative(w.steer_rate) &&
-              finite_nonnegative(w.terminal_lateral) && finite_nonnegative(w.terminal_heading) &&
-              finite_nonnegative(w.terminal_articulation),
-          "weights", "must be finite and >= 0");
-  require(w.steer_rate > 0.0, "weights.steer_rate", "must be > 0 (the problem needs it to be well posed)");
+  require(finite_nonnegative(w.lateral), "weights.lateral", "must be finite and >= 0");
+  require(finite_nonnegative(w.heading), "weights.heading", "must be finite and >= 0");
+  require(finite_nonnegative(w.terminal_lateral), "weights.terminal_lateral", "must be finite and >= 0");
+  require(finite_nonnegative(w.terminal_heading), "weights.terminal_heading", "must be finite and >= 0");
+  require(finite_nonnegative(w.terminal_articulation), "weights.terminal_articulation", "must be finite and >= 0");
+  require(std::isfinite(w.steer_rate) && w.steer_rate > 0.0, "weights.steer_rate",
+          "must be finite and > 0 (the problem needs it to be well posed)");
   const NmpcSolverOptions& s = r.solver;
-  require(s.max_iter >= 1, "solver.max_iter", "must be >= 1");
+  require(s.max_iter >= 1 && s.max_iter <= 10000, "solver.max_iter", "must be an integer in [1, 10000]");
   require(std::isfinite(s.tolerance) && s.tolerance > 0.0, "solver.tolerance", "must be > 0");
   require(std::isfinite(s.acceptable_tolerance) && s.acceptable_tolerance > 0.0, "solver.acceptable_tolerance",
           "must be > 0");

@@ -561,8 +561,9 @@ class ScenarioParser {
                           "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "articulation_plan_rate_limit",
                           "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
-                          "retry_distance", "measurement_filter_gain"});
+                          "retry_distance", "measurement_filter_gain", "nmpc"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
+    if (const json* v = r.optional("nmpc")) nmpc(*v, sc.nmpc);
 
     PredictiveParams& p = sc.predictive;
     // Ranges of the method's parameters are checked by PredictiveParams::resolved()
@@ -674,6 +675,58 @@ class ScenarioParser {
       b.hitch_gain_per_m = capped(*v, "controller.hitch_gain", kMaxGain, "1/m");
     if (const json* v = r.optional("max_reference_articulation"))
       b.max_reference_articulation_rad = number(*v, "controller.max_reference_articulation");
+  }
+
+  // The NMPC peer's own parameters, in their own object: several share a
+  // name with the paper's method (horizon, horizon_steps) but not its units.
+  // Ranges are checked by NmpcParams::resolved() in check_buildable().
+  void nmpc(const json& j, NmpcParams& p) const {
+    const ObjectReader r(j, "controller.nmpc", source_,
+                         {"horizon_steps", "horizon", "substeps", "max_articulation", "curvature_corrected_errors",
+                          "predict_speed_profile", "steady_state_references", "plan_from_command",
+                          "command_anchor", "weights", "solver"});
+    const std::string f = "controller.nmpc.";
+    if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, f + "horizon_steps");
+    if (const json* v = r.optional("horizon")) p.horizon_s = number(*v, f + "horizon");
+    if (const json* v = r.optional("substeps")) p.substeps = integer(*v, f + "substeps");
+    if (const json* v = r.optional("max_articulation")) p.max_articulation_rad = number(*v, f + "max_articulation");
+    if (const json* v = r.optional("curvature_corrected_errors"))
+      p.curvature_corrected_errors = boolean(*v, f + "curvature_corrected_errors");
+    if (const json* v = r.optional("predict_speed_profile"))
+      p.predict_speed_profile = boolean(*v, f + "predict_speed_profile");
+    if (const json* v = r.optional("steady_state_references"))
+      p.steady_state_references = boolean(*v, f + "steady_state_references");
+    if (const json* v = r.optional("plan_from_command")) p.plan_from_command = boolean(*v, f + "plan_from_command");
+    if (const json* v = r.optional("command_anchor")) p.command_anchor_s = number(*v, f + "command_anchor");
+    if (const json* w = r.optional("weights")) {
+      const ObjectReader wr(*w, f + "weights", source_,
+                            {"lateral", "heading", "steer_rate", "terminal_lateral", "terminal_heading",
+                             "terminal_articulation"});
+      const std::string fw = f + "weights.";
+      NmpcWeights& x = p.weights;
+      if (const json* v = wr.optional("lateral")) x.lateral = number(*v, fw + "lateral");
+      if (const json* v = wr.optional("heading")) x.heading = number(*v, fw + "heading");
+      if (const json* v = wr.optional("steer_rate")) x.steer_rate = number(*v, fw + "steer_rate");
+      if (const json* v = wr.optional("terminal_lateral")) x.terminal_lateral = number(*v, fw + "terminal_lateral");
+      if (const json* v = wr.optional("terminal_heading")) x.terminal_heading = number(*v, fw + "terminal_heading");
+      if (const json* v = wr.optional("terminal_articulation"))
+        x.terminal_articulation = number(*v, fw + "terminal_articulation");
+    }
+    if (const json* s = r.optional("solver")) {
+      const ObjectReader sr(*s, f + "solver", source_,
+                            {"max_iter", "tolerance", "acceptable_tolerance", "max_cpu_time", "warm_start",
+                             "warm_start_mu", "exact_hessian"});
+      const std::string fs = f + "solver.";
+      NmpcSolverOptions& x = p.solver;
+      if (const json* v = sr.optional("max_iter")) x.max_iter = integer(*v, fs + "max_iter");
+      if (const json* v = sr.optional("tolerance")) x.tolerance = number(*v, fs + "tolerance");
+      if (const json* v = sr.optional("acceptable_tolerance"))
+        x.acceptable_tolerance = number(*v, fs + "acceptable_tolerance");
+      if (const json* v = sr.optional("max_cpu_time")) x.max_cpu_time_s = number(*v, fs + "max_cpu_time");
+      if (const json* v = sr.optional("warm_start")) x.warm_start = boolean(*v, fs + "warm_start");
+      if (const json* v = sr.optional("warm_start_mu")) x.warm_start_mu = number(*v, fs + "warm_start_mu");
+      if (const json* v = sr.optional("exact_hessian")) x.exact_hessian = boolean(*v, fs + "exact_hessian");
+    }
   }
 
   void plant(const json& j, Scenario& sc) const {
@@ -846,6 +899,18 @@ class ScenarioParser {
     } catch (const std::invalid_argument& e) {
       const auto [member, reason] = split_reason(e.what());
       fail(member.empty() ? std::string("controller") : controller_field(member), reason);
+    }
+    // The NMPC's parameters are checked whichever controller the file names:
+    // `hitchpilot compare --controllers` may run the NMPC on it.
+    try {
+      NmpcParams p = sc.nmpc;
+      p.tracking = sc.predictive.tracking;
+      p.tracking.speed.cruise_mps = sc.speed_mps;
+      (void)p.resolved(sc.vehicle);
+    } catch (const std::invalid_argument& e) {
+      const auto [member, reason] = split_reason(e.what());
+      fail(member.empty() ? std::string("controller.nmpc") : member == "speed" ? member : "controller.nmpc." + member,
+           reason);
     }
     // A controller or plant may check more than the shared parameters. The
     // articulation plan checks nothing (a failed plan falls back) and costs
