@@ -193,6 +193,120 @@ TEST(ArticulationPlan, StaysOnAPathWithinReach) {
   EXPECT_FALSE(a.planned());
 }
 
+TEST(ArticulationPlan, StartsFromAGivenStateAndJoinsThePath) {
+  // Reversing along a straight from 0.4 m off it, turned 0.05 rad and
+  // articulated 0.1 rad: the plan starts exactly there and ends on the path.
+  VehicleGeometry g;
+  const PathSegment seg({Direction::kBackward, {{0, 0, 0, 0}, {-30, 0, 0, 0}}}, "line");
+  const SampledSegment path = sample(seg, 0.05);
+  ArticulationPlanSettings s;
+  s.gear = -1.0;
+  s.start_offset_m = 0.4;
+  s.start_heading_rad = 0.05;
+  s.start_articulation_rad = 0.1;
+  s.max_steer_change_per_m = g.max_steer_rate_radps / 1.0;
+  const ArticulationPlan plan = plan_articulation(g, path.curvature, path.step_m, 0.2, s);
+  ASSERT_TRUE(plan.solved);
+  EXPECT_NEAR(plan.offset_m.front(), 0.4, 1e-9);
+  EXPECT_NEAR(plan.heading_offset_rad.front(), 0.05, 1e-9);
+  EXPECT_NEAR(plan.articulation_rad.front(), 0.1, 1e-9);
+  // Joined: the second half of the segment is on the path.
+  double late = 0.0;
+  for (std::size_t i = plan.offset_m.size() / 2; i < plan.offset_m.size(); ++i)
+    late = std::max(late, std::abs(plan.offset_m[i]));
+  std::printf("join from 0.4 m: offset over the second half of 30 m at most %.2f mm\n", 1000.0 * late);
+  EXPECT_LT(late, 5e-3);
+  // A start the plan's model cannot express is refused, not planned.
+  s.start_offset_m = std::nan("");
+  EXPECT_FALSE(plan_articulation(g, path.curvature, path.step_m, 0.2, s).solved);
+}
+
+// The controller reset with the scenario's own start.
+Measurement start_measurement(const Scenario& sc) {
+  Measurement m;
+  m.state = initial_state(sc);
+  m.steer_rad = sc.start.steer_rad;
+  return m;
+}
+
+Scenario shipped(const std::string& name) {
+  return io::load_scenario_file(std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/" + name + ".json");
+}
+
+TEST(ArticulationPlan, ResetPlansTheJoinFromTheMeasuredStart) {
+  // The shipped starts are parallel to the path; the last case turns one.
+  for (const char* name : {"short-trailer-lane-change", "circle-forward", "line-backward", "turned"}) {
+    SCOPED_TRACE(name);
+    Scenario sc = shipped(std::string(name) == "turned" ? "short-trailer-lane-change" : name);
+    if (std::string(name) == "turned") {
+      sc.start.pose.heading_rad = 0.08;
+      sc.start.articulation_rad = -0.05;
+    }
+    const Path path(sc.path);
+    auto c = make_controller(sc, path);
+    auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
+    ASSERT_NE(p, nullptr);
+    const Measurement m = start_measurement(sc);
+    p->reset(m);
+    const AnticipatedCurvature* plan = p->start_plan();
+    ASSERT_NE(plan, nullptr);
+    ASSERT_TRUE(plan->planned());
+    // The plan starts where the control point is, in the errors' own
+    // convention and sign: the lateral law then sees no error against it.
+    const Projection at = path.segment(0).project_global(
+        trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m).position(),
+        trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m).heading_rad);
+    const AnticipatedCurvature::PlannedOffset d = plan->offset_at(at.s_m);
+    EXPECT_NEAR(d.offset_m, at.lateral_error_m, 2e-3) << "at s = " << at.s_m;
+    EXPECT_NEAR(d.heading_rad, at.heading_error_rad, 2e-3);
+    if (std::string(name) == "turned") EXPECT_GT(std::abs(at.heading_error_rad), 0.05);
+    EXPECT_NEAR(plan->articulation_at(at.s_m), m.state.articulation_rad, 2e-3);
+  }
+}
+
+TEST(ArticulationPlan, AStartBehindTheSegmentIsPlannedFromThere) {
+  // circle-forward starts 2 m before its path, on the straight extension.
+  const Scenario sc = shipped("circle-forward");
+  const Path path(sc.path);
+  const Measurement m = start_measurement(sc);
+  const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m);
+  const Projection at = path.segment(0).project_global(cp.position(), cp.heading_rad);
+  ASSERT_LT(at.s_m, -1.0);
+  const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, 0.0};
+  const AnticipatedCurvature a(sc.vehicle, path.segment(0), 0.8, 1.0, true, true, sc.speed_mps, &start);
+  ASSERT_TRUE(a.planned());
+  EXPECT_NEAR(a.offset_at(at.s_m).offset_m, at.lateral_error_m, 2e-3);
+  // Ahead of the start the plan moves toward the path, not away from it.
+  EXPECT_LT(std::abs(a.offset_at(at.s_m + 10.0).offset_m), std::abs(at.lateral_error_m));
+}
+
+TEST(ArticulationPlan, NoStartPlanOnThePath) {
+  const Scenario sc = shipped("docking");
+  const Path path(sc.path);
+  auto c = make_controller(sc, path);
+  auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
+  ASSERT_NE(p, nullptr);
+  p->reset(start_measurement(sc));
+  EXPECT_EQ(p->start_plan(), nullptr);
+}
+
+TEST(ArticulationPlan, JoiningAlongTheStartPlanCutsTheError) {
+  // The 2.4 m trailer reversing into a lane change from 0.3 m off the path:
+  // most of its error is the join (docs/controller.md).
+  const Scenario sc = shipped("short-trailer-lane-change");
+  Scenario unplanned = sc;
+  unplanned.predictive.plan_from_start = false;
+  const RunSummary a = run_scenario(sc).summary, b = run_scenario(unplanned).summary;
+  std::printf("short trailer: lateral rms %.1f mm joining along the start plan, %.1f mm without\n",
+              1000.0 * a.lateral_error.rms, 1000.0 * b.lateral_error.rms);
+  ASSERT_TRUE(a.reached_end);
+  ASSERT_TRUE(b.reached_end);
+  EXPECT_FALSE(a.jackknifed);
+  EXPECT_EQ(a.corrections, 0);
+  EXPECT_LT(a.lateral_error.rms, 0.85 * b.lateral_error.rms);
+  EXPECT_LT(a.lateral_error.steady_state, 0.02);
+}
+
 TEST(ArticulationPlan, RefusesTooFewSamples) {
   const ArticulationPlan plan = plan_articulation(VehicleGeometry{}, {0.0}, 0.1, 0.2, {});
   EXPECT_FALSE(plan.solved);

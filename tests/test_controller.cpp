@@ -402,6 +402,67 @@ TEST(Anticipation, DockingNeedsNoCorrectionAndSwingsOutLess) {
   EXPECT_LT(a.summary.lateral_error.rms, 0.6 * b.summary.lateral_error.rms);
 }
 
+TEST(Anticipation, ReadingTheFeedForwardWhereEachStepEndsMovesTheHorizonAStepAlongARamp) {
+  // Algorithm 1's minimiser asks at each predicted step for the articulation
+  // the step ends at; the feed-forward is therefore read where the step ends.
+  // From a state on the profile, on a ramp of it (the articulation built
+  // ahead of a turn), the terminal-articulation command then ends the horizon
+  // closer to the profile's articulation there. Read where each step starts, it
+  // ends one more step behind. (What is left either way is the averaging's:
+  // one constant steering for the greedy sequence.)
+  const VehicleGeometry g;
+  const Path path({{Direction::kForward, {{0, 0, 0, 0}, {10, 0, 0, 0}, {17, 7, 0.5 * kPi, 0}}}});
+  const PathSegment& seg = path.segment(0);
+  const AnticipatedCurvature profile(g, seg, 0.8, 1.0, false);
+  // The steepest point of the profile's rise before the turn.
+  double s0 = 0.0, slope0 = 0.0;
+  for (double s = 5.0; s < 10.0; s += 0.01) {
+    const double slope = (profile.articulation_at(s + 0.01) - profile.articulation_at(s - 0.01)) / 0.02;
+    if (std::abs(slope) > std::abs(slope0)) s0 = s, slope0 = slope;
+  }
+  ASSERT_GT(std::abs(slope0), 0.1) << "rad/m: the profile must ramp there";
+  // The trailer axle on the path at s0, along it, articulated as the profile says.
+  Scenario sc;
+  sc.vehicle = g;
+  sc.start.reference = StartSpec::Reference::kTrailer;
+  const Projection on = seg.at(s0);
+  sc.start.pose = {on.point.x, on.point.y, on.heading_rad};
+  sc.start.articulation_rad = profile.articulation_at(s0);
+  const PredictedState x{initial_state(sc), 0.0};
+
+  const RearWheelFeedbackLaw law(3.0, 0.2);
+  const TrailerLateralStage stage(g, law, 0.8);
+  const KinematicPrediction model(g, false, KinematicPrediction::Integrator::kEuler);
+  const ClosedFormMinimiser minimiser(g);
+  const PredictiveSteering predictive(g, stage, model, minimiser, ControlPointModel{0.0});
+  const double v = 1.0;
+  double shortfall[2] = {0.0, 0.0}, advance_m = 0.0;
+  for (int lead = 0; lead < 2; ++lead) {
+    PredictiveSteering::Horizon h;
+    h.steps = 10;
+    h.step_s = 0.06;
+    h.averaging = Averaging::kTerminalArticulation;
+    h.feed_forward_lead = lead == 1;
+    const Pose2 cp = trailer_point_pose(g, x.vehicle, 0.0);
+    const PathCursor cursor = seg.project_global(cp.position(), cp.heading_rad).cursor;
+    const double steer = predictive.evaluate(x, seg, cursor, 1.0, v, h, &profile).steer_rad;
+    // Hold that command over the horizon, as the averaging assumes.
+    PredictedState y = x;
+    for (int k = 0; k < h.steps; ++k) y = model.step(y, steer, v, h.step_s);
+    const Pose2 end = trailer_point_pose(g, y.vehicle, 0.0);
+    const double s_end = seg.project_global(end.position(), end.heading_rad).s_m;
+    shortfall[lead] = (profile.articulation_at(s_end) - y.vehicle.articulation_rad) / slope0;
+    advance_m = (s_end - s0) / h.steps;  // the trailer's travel per predicted step
+  }
+  std::printf("horizon ends behind the profile's ramp by %.4f m with the feed-forward read at each step's end, "
+              "%.4f m read at its start (the trailer's step: %.4f m)\n", shortfall[1], shortfall[0], advance_m);
+  // The greedy sequence moves one step along the ramp; the lateral law's
+  // feedback inside the horizon takes part of that back (the predicted
+  // trailer turns earlier), so the end moves by most of a step, not all.
+  EXPECT_GT(shortfall[0] - shortfall[1], 0.5 * advance_m);
+  EXPECT_LT(shortfall[0] - shortfall[1], 1.2 * advance_m);
+}
+
 // --- stopping at the end despite delays (TrackingParams::overshoot_tolerance_m)
 
 TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
@@ -434,7 +495,9 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
 namespace {
 
 // A short reversing line started 0.6 m off: too short for the law to settle,
-// so one approach stops 6 cm beside the end point.
+// so one approach stops 6 cm beside the end point. Joining along a plan from
+// the start (PredictiveParams::plan_from_start) would reach it within 5 mm on
+// the first approach: the plan is off here, where the retry is under test.
 Scenario short_dock(int retries) {
   Scenario sc;
   sc.name = "short-dock";
@@ -443,6 +506,7 @@ Scenario short_dock(int retries) {
   sc.start.pose = {0.0, 0.6, 0.0};
   sc.duration_s = 200.0;
   sc.predictive.tracking.end_retries = retries;
+  sc.predictive.plan_from_start = false;
   return sc;
 }
 

@@ -146,7 +146,9 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"reverse_horizon", 1.3},
                      {"hitch_transient", false},
                      {"articulation_plan", false},
-                     {"articulation_plan_rate_limit", true}};
+                     {"articulation_plan_rate_limit", true},
+                     {"articulation_plan_from_start", false},
+                     {"feed_forward_lead", false}};
   j["control_point"] = -1.5;
   j["control_period"] = 0.05;
   j["plant"] = {{"name", "kinematic"}, {"step", 0.001}, {"max_accel", 0.8}};
@@ -180,6 +182,8 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_FALSE(p.hitch_transient);
   EXPECT_FALSE(p.plan_beyond_reach);
   EXPECT_TRUE(p.plan_steer_rate_limit);
+  EXPECT_FALSE(p.plan_from_start);
+  EXPECT_FALSE(p.feed_forward_lead);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_accel_mps2, 0.6);
   EXPECT_DOUBLE_EQ(p.tracking.speed.max_decel_mps2, 0.3);
   EXPECT_DOUBLE_EQ(p.tracking.speed.creep_mps, 0.04);
@@ -504,6 +508,8 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.hitch_transient"},
       {"plan_not_bool", [](json& j) { j["controller"] = {{"articulation_plan", "yes"}}; },
        "controller.articulation_plan"},
+      {"plan_from_start_not_bool", [](json& j) { j["controller"] = {{"articulation_plan_from_start", 0}}; },
+       "controller.articulation_plan_from_start"},
       {"nmpc_not_object", [](json& j) { j["controller"] = {{"nmpc", 3}}; }, "controller.nmpc"},
       {"nmpc_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"horizont", 3.0}}}}; }, "controller.nmpc.horizont"},
       {"nmpc_weight_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"lat", 1.0}}}}}}; },

@@ -72,7 +72,7 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
                 r.tracking.control_offset_m);
     // Beyond reach, the plan is made when the controller is built (docs/controller.md).
     const hitchpilot::Path path(sc.path);
-    const hitchpilot::PredictiveTrailerController c(g, path, p);
+    hitchpilot::PredictiveTrailerController c(g, path, p);
     for (std::size_t i = 0; i < path.segment_count(); ++i) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
       if (!a || !a->planned()) continue;
@@ -80,6 +80,18 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
       std::printf("  articulation plan, path[%zu]          beyond reach: planned offset rms %.1f mm, max %.1f mm; "
                   "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
                   i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
+                  plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
+    }
+    // The join from the scenario's start is planned when the controller is reset.
+    Measurement start;
+    start.state = initial_state(sc);
+    start.steer_rad = sc.start.steer_rad;
+    c.reset(start);
+    if (const hitchpilot::AnticipatedCurvature* a = c.start_plan()) {
+      const auto& plan = a->plan_summary();
+      std::printf("  start plan, path[%zu]                 joining from the start: planned offset rms %.1f mm, max %.1f mm; "
+                  "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
+                  c.start_segment(), 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
                   plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
     }
     if (nmpc || sc.controller == "nmpc") print_nmpc(sc);

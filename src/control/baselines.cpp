@@ -44,7 +44,7 @@ class TractorLaw final : public TrackingController {
   std::string_view name() const override { return kind_ == Kind::kPurePursuit ? "pure-pursuit" : "stanley"; }
 
  protected:
-  void on_reset() override { segment_ = static_cast<std::size_t>(-1); }
+  void on_reset(const Measurement&, const PathProgress&) override { segment_ = static_cast<std::size_t>(-1); }
 
   SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override {
     const VehicleGeometry& g = geometry();

@@ -258,7 +258,7 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
 
 NmpcController::~NmpcController() = default;
 
-void NmpcController::on_reset() {
+void NmpcController::on_reset(const Measurement&, const PathProgress&) {
   have_plan_ = false;
   have_command_ = false;
   seen_measurement_ = false;

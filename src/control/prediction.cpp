@@ -112,13 +112,22 @@ PredictiveResult PredictiveSteering::evaluate(const PredictedState& x0, const Pa
   PathCursor cursor = cursor0;
   PredictiveResult out;
   double sum = 0.0;
+  double last_s = 0.0;
   for (int k = 0; k < h.steps; ++k) {
     const BodyTrig trig = body_trig(x.vehicle);
     const Pose2 cp = trailer_point_pose(g_, x.vehicle, trig, cp_.offset_m);
     const Projection proj = segment.project_near(cp.position(), cp.heading_rad, cursor);
     cursor = proj.cursor;
+    // The articulation asked for at this step is reached at the end of it,
+    // so the feed-forward is read one predicted step ahead: the control
+    // point's last predicted advance, or the tractor's for the first step.
+    // Read where the step starts, a ramp of the profile (a turn's entry, a
+    // plan) is followed one step late (docs/controller.md, "Stage two").
+    const double lead =
+        !h.feed_forward_lead ? 0.0 : (k == 0 ? speed_mps * travel_sign * h.step_s : proj.s_m - last_s);
+    last_s = proj.s_m;
     const double phi_des =
-        stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m, anticipation});
+        stage_->desired_articulation({proj, &segment, travel_sign, travel_sign * cp_.offset_m, anticipation, lead});
     if (k == 0) out.first_phi_des_rad = phi_des;
     double steer;
     if (closed_form_ && kinematic_ && !kinematic_->rate_limited()) {

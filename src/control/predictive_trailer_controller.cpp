@@ -4,9 +4,16 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "hitchpilot/lateral/articulation_plan.hpp"
+
 namespace hitchpilot {
 
 namespace {
+
+// Below these the measured start is the profile's own start (sensor
+// resolution, not a deviation worth an IPOPT solve).
+constexpr double kStartOnPlanM = 1e-3;
+constexpr double kStartOnPlanRad = 1e-3;
 
 void require(bool ok, const char* field, const char* what) {
   if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
@@ -111,6 +118,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   // Empty: the mean forward (the paper), the terminal articulation in reverse,
   // where the mean leaves an articulation offset that grows with the horizon.
   horizon_.averaging = p_.averaging.value_or(Averaging::kMean);
+  horizon_.feed_forward_lead = p_.feed_forward_lead;
   horizon_.step_s = *p_.horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
   reverse_horizon_ = horizon_;
   reverse_horizon_.step_s = *p_.reverse_horizon_m / (p_.horizon_steps * p_.tracking.speed.cruise_mps);
@@ -135,6 +143,37 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
   }
 }
 
+void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgress& progress) {
+  correcting_ = false;
+  start_plan_.reset();
+  start_segment_ = progress.segment_index();
+  left_start_segment_ = false;
+  if (!p_.plan_from_start || !p_.plan_beyond_reach || p_.anticipation <= 0.0 || anticipation_.empty()) return;
+  const Projection& at = progress.projection();
+  const double phi = m.state.articulation_rad;
+  if (!std::isfinite(at.s_m) || !std::isfinite(at.lateral_error_m) || !std::isfinite(at.heading_error_rad) ||
+      !std::isfinite(phi))
+    return;
+  // Beyond what the plan models (its articulation limit, a heading across
+  // the path): the lateral law and the correction maneuver take it from there.
+  if (std::abs(phi) > *p_.max_desired_articulation_rad || std::abs(at.heading_error_rad) >= kPlanMaxHeadingRad) return;
+  const AnticipatedCurvature& profile = anticipation_[start_segment_];
+  const AnticipatedCurvature::PlannedOffset planned = profile.offset_at(at.s_m);
+  // Numerically on the profile already: a new plan would change nothing.
+  if (std::abs(at.lateral_error_m - planned.offset_m) < kStartOnPlanM &&
+      std::abs(at.heading_error_rad - planned.heading_rad) < kStartOnPlanRad &&
+      std::abs(phi - profile.articulation_at(at.s_m)) < kStartOnPlanRad)
+    return;
+  // Bounded by the steering rate, unlike the beyond-reach plan: the join
+  // starts at once, with the steering wherever it is, and an unbounded join
+  // is a bang-bang the actuator lags (docs/controller.md, "Joining from the start").
+  const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, phi};
+  start_plan_.emplace(geometry(), progress.segment(), *p_.max_desired_articulation_rad, p_.anticipation,
+                      p_.hitch_transient, true, p_.tracking.speed.cruise_mps, &start);
+  // IPOPT failed: the profile built with the controller stays.
+  if (!start_plan_->planned()) start_plan_.reset();
+}
+
 TrackingController::SteeringDecision PredictiveTrailerController::steer(const Measurement& m,
                                                                       const PathProgress& progress,
                                                                       double motion_sign) noexcept {
@@ -142,7 +181,11 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const double travel_sign = sign_of(seg.direction());
   const double cruise = p_.tracking.speed.cruise_mps;
   const PredictedState x{m.state, m.steer_rad};
-  const AnticipatedCurvature* ahead = anticipation_.empty() ? nullptr : &anticipation_[progress.segment_index()];
+  if (progress.segment_index() != start_segment_) left_start_segment_ = true;
+  const AnticipatedCurvature* ahead =
+      start_plan_ && !left_start_segment_
+          ? &*start_plan_
+          : (anticipation_.empty() ? nullptr : &anticipation_[progress.segment_index()]);
 
   SteeringDecision d;
   if (seg.direction() == Direction::kBackward) {

@@ -115,7 +115,7 @@ void TrackingController::reset(const Measurement& m) {
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
   last_speed_command_mps_ = 0.0;
-  on_reset();
+  on_reset(m, progress_);
 }
 
 Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {

@@ -73,17 +73,22 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
                                            double limit_rad, double rate_fraction, bool hitch_transient,
-                                           bool plan_beyond_reach, double cruise_speed_mps) {
+                                           bool plan_beyond_reach, double cruise_speed_mps,
+                                           const PlanStart* start) {
   if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
     throw std::invalid_argument("anticipation: must be in [0, 1]");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
   const double length = segment.length_m();
+  // A start behind the segment (on the straight extension before it) is
+  // planned from where it is: the tables then begin there.
+  origin_m_ = start && start->s_m < 0.0 && std::isfinite(start->s_m) ? start->s_m : 0.0;
+  const double span = length - origin_m_;
   // A tenth of the distance over which full steering changes the
   // articulation by 0.05 rad, and at most 10 cm: fine enough that the
   // interpolated profile rises at the planned rate.
   step_m_ = std::clamp(0.05 / g.max_curvature_per_m() / 10.0, 0.01, 0.1);
-  const auto n = static_cast<std::size_t>(std::ceil(length / step_m_)) + 1;
-  step_m_ = n > 1 ? length / static_cast<double>(n - 1) : 1.0;
+  const auto n = static_cast<std::size_t>(std::ceil(span / step_m_)) + 1;
+  step_m_ = n > 1 ? span / static_cast<double>(n - 1) : 1.0;
   const double gear = sign_of(segment.direction());
 
   // Steady-state need at each sample. The knot curvature is body heading per
@@ -91,7 +96,8 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   std::vector<double> need(n), up(n), down(n), body_curvature(n);
   for (std::size_t i = 0; i < n; ++i) {
     // Clamped: i * step can round past the end, where at() continues straight.
-    const double k = segment.at(std::min(static_cast<double>(i) * step_m_, length)).curvature_per_m;
+    const double k =
+        segment.at(std::min(origin_m_ + static_cast<double>(i) * step_m_, length)).curvature_per_m;
     body_curvature[i] = gear * k;
     need[i] = steady_state_articulation(g, body_curvature[i]);
   }
@@ -121,17 +127,28 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   if (!plan_beyond_reach || rate_fraction <= 0.0) return;
   double shortfall = 0.0;
   for (std::size_t i = 0; i < n; ++i) shortfall = std::max(shortfall, std::abs(articulation_rad_[i] - unclamped[i]));
-  if (shortfall < kPlanShortfallRad) return;
-  std::vector<double> path_curvature(n);
-  for (std::size_t i = 0; i < n; ++i) path_curvature[i] = gear * body_curvature[i];
+  if (shortfall < kPlanShortfallRad && !start) return;
+  // A plan from a start state begins at the sample nearest to it; the
+  // vehicle is not expected behind that point.
+  std::size_t first = 0;
+  if (start && start->s_m > 0.0)
+    first = std::min(static_cast<std::size_t>(std::lround((start->s_m - origin_m_) / step_m_)), n - 1);
+  std::vector<double> path_curvature(n - first);
+  for (std::size_t i = first; i < n; ++i) path_curvature[i - first] = gear * body_curvature[i];
   ArticulationPlanSettings ps;
   ps.gear = gear;
   ps.limit_rad = limit_rad;
   ps.steer_fraction = rate_fraction;
-  // The path's own articulation where the segment starts: after a cusp the
-  // vehicle arrives with the previous segment's end, not with the profile's
-  // early rise.
-  ps.start_articulation_rad = std::clamp(unclamped.front(), -limit_rad, limit_rad);
+  if (start) {
+    ps.start_offset_m = start->offset_m;
+    ps.start_heading_rad = start->heading_rad;
+    ps.start_articulation_rad = std::clamp(start->articulation_rad, -limit_rad, limit_rad);
+  } else {
+    // The path's own articulation where the segment starts: after a cusp the
+    // vehicle arrives with the previous segment's end, not with the profile's
+    // early rise.
+    ps.start_articulation_rad = std::clamp(unclamped.front(), -limit_rad, limit_rad);
+  }
   // The actuator's rate at the cruise speed, per metre of the trailer's
   // travel (about the tractor's, to the trailer-speed factor cos phi + M k sin phi).
   if (cruise_speed_mps > 0.0) ps.max_steer_change_per_m = g.max_steer_rate_radps / cruise_speed_mps;
@@ -154,7 +171,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   offset_m_.resize(n);
   heading_offset_rad_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const double s = static_cast<double>(i) * step_m_;
+    const double s = static_cast<double>(i > first ? i - first : 0) * step_m_;
     const double phi = interpolate_uniform(plan.articulation_rad, plan.step_m, s);
     articulation_rad_[i] = phi;
     curvature_per_m_[i] = gear * steady_state_trailer_curvature(g, phi);
@@ -166,7 +183,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
 AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) const {
   if (offset_m_.size() < 2) return {};
   // One index for both tables: the lookup runs at every predicted step.
-  double x = std::clamp(s_m / step_m_, 0.0, static_cast<double>(offset_m_.size() - 1));
+  double x = std::clamp((s_m - origin_m_) / step_m_, 0.0, static_cast<double>(offset_m_.size() - 1));
   if (!(x >= 0.0)) x = 0.0;
   const auto i = std::min(static_cast<std::size_t>(x), offset_m_.size() - 2);
   const double f = x - static_cast<double>(i);
@@ -175,10 +192,10 @@ AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) 
 }
 
 double AnticipatedCurvature::curvature_at(double s_m) const {
-  return interpolate_uniform(curvature_per_m_, step_m_, s_m);
+  return interpolate_uniform(curvature_per_m_, step_m_, s_m - origin_m_);
 }
 double AnticipatedCurvature::articulation_at(double s_m) const {
-  return interpolate_uniform(articulation_rad_, step_m_, s_m);
+  return interpolate_uniform(articulation_rad_, step_m_, s_m - origin_m_);
 }
 
 }  // namespace hitchpilot

@@ -86,12 +86,12 @@ class PlanTnlp final : public Ipopt::TNLP {
       Number* l = xl + kVars * i;
       Number* u = xu + kVars * i;
       l[0] = -kInf, u[0] = kInf;
-      l[1] = -1.2, u[1] = 1.2;
+      l[1] = -kPlanMaxHeadingRad, u[1] = kPlanMaxHeadingRad;
       l[2] = -s_.limit_rad, u[2] = s_.limit_rad;
       l[3] = -kmax, u[3] = kmax;
     }
-    xl[0] = xu[0] = 0.0;
-    xl[1] = xu[1] = 0.0;
+    xl[0] = xu[0] = s_.start_offset_m;
+    xl[1] = xu[1] = std::clamp(s_.start_heading_rad, -kPlanMaxHeadingRad, kPlanMaxHeadingRad);
     xl[2] = xu[2] = std::clamp(s_.start_articulation_rad, -s_.limit_rad, s_.limit_rad);
     const Index continuity = kRows * (nodes_ - 1);
     for (Index r = 0; r < continuity; ++r) gl[r] = gu[r] = 0.0;
@@ -272,6 +272,9 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
                                    double table_step_m, double plan_step_m, const ArticulationPlanSettings& s) {
   ArticulationPlan out;
   if (path_curvature.size() < 2 || !(table_step_m > 0.0) || !(plan_step_m > 0.0)) return out;
+  if (!std::isfinite(s.start_offset_m) || !std::isfinite(s.start_heading_rad) ||
+      !std::isfinite(s.start_articulation_rad))
+    return out;
   const double length = table_step_m * static_cast<double>(path_curvature.size() - 1);
   const auto nodes =
       std::min(kMaxNodes, static_cast<std::size_t>(std::ceil(length / plan_step_m)) + 1);
@@ -288,6 +291,8 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
                                       -s.steer_fraction * g.max_curvature_per_m(),
                                       s.steer_fraction * g.max_curvature_per_m());
   }
+  guess[0] = s.start_offset_m;
+  guess[1] = std::clamp(s.start_heading_rad, -kPlanMaxHeadingRad, kPlanMaxHeadingRad);
   guess[2] = std::clamp(s.start_articulation_rad, -s.limit_rad, s.limit_rad);
 
   const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());

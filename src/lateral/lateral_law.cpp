@@ -13,7 +13,8 @@ double RearWheelFeedbackLaw::travel_curvature(const LateralInput& in) const {
   const double e = in.at_point.lateral_error_m;
   const double th = in.at_point.heading_error_rad;
   const double kp =
-      in.anticipation ? in.anticipation->curvature_at(in.at_point.s_m) : in.at_point.curvature_per_m;
+      in.anticipation ? in.anticipation->curvature_at(in.at_point.s_m + in.feed_forward_lead_m)
+                      : in.at_point.curvature_per_m;
   // Near the centre of curvature the feed-forward term diverges: keep it bounded.
   const double denom = std::max(1.0 - kp * e, 0.2);
   // feed_forward is written out in each branch: computed before them, its

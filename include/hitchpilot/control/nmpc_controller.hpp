@@ -221,7 +221,7 @@ class NmpcController final : public TrackingController {
 
  protected:
   SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override;
-  void on_reset() override;
+  void on_reset(const Measurement& m, const PathProgress& progress) override;
 
  private:
   struct Solver;  // the IPOPT application and TNLP adapter

@@ -136,6 +136,9 @@ class PredictiveSteering {
     int steps = 10;            ///< N
     double step_s = 0.07;      ///< dt_p
     Averaging averaging = Averaging::kMean;
+    /// Read the anticipated feed-forward where each predicted step ends (the
+    /// articulation asked for is reached there), not where it starts.
+    bool feed_forward_lead = true;
   };
   PredictiveSteering(const VehicleGeometry& g, const TrailerLateralStage& stage,
                      const PredictionModel& model, const SteeringMinimiser& minimiser,

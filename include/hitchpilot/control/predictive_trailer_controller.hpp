@@ -74,6 +74,17 @@ struct PredictiveParams {
   /// bounded plan leaves the tracking's lag uncompensated; it tracked worse
   /// on the docking path at 1 and 2 m/s on both plants (docs/controller.md).
   bool plan_steer_rate_limit = false;
+  /// When reset() finds the vehicle off the path (or off the plan), make the
+  /// first segment's plan from the measured state, so that the trailer joins
+  /// the path along a feasible optimal approach rather than by the lateral
+  /// law alone. reset() then allocates and runs IPOPT (tens of ms). Needs
+  /// plan_beyond_reach and anticipation > 0.
+  bool plan_from_start = true;
+  /// Algorithm 1 reads the anticipated feed-forward where each predicted
+  /// step ends, since the articulation its minimiser asks for is reached
+  /// there; false: where the step starts, which follows every ramp of the
+  /// profile one predicted step late (docs/controller.md, "Stage two").
+  bool feed_forward_lead = true;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
@@ -92,10 +103,14 @@ class PredictiveTrailerController final : public TrackingController {
   const AnticipatedCurvature* anticipation(std::size_t tracked_segment) const {
     return tracked_segment < anticipation_.size() ? &anticipation_[tracked_segment] : nullptr;
   }
+  /// The plan reset() made from the measured start (plan_from_start), used on
+  /// tracked segment start_segment() until the run leaves it; null if none.
+  const AnticipatedCurvature* start_plan() const { return start_plan_ ? &*start_plan_ : nullptr; }
+  std::size_t start_segment() const { return start_segment_; }
 
  protected:
   SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override;
-  void on_reset() override { correcting_ = false; }
+  void on_reset(const Measurement& m, const PathProgress& progress) override;
 
  private:
   PredictiveParams p_;
@@ -107,6 +122,9 @@ class PredictiveTrailerController final : public TrackingController {
   PredictiveSteering::Horizon horizon_;          ///< used moving forward
   PredictiveSteering::Horizon reverse_horizon_;  ///< used moving backward
   std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
+  std::optional<AnticipatedCurvature> start_plan_;  ///< from the measured start, or empty
+  std::size_t start_segment_ = 0;
+  bool left_start_segment_ = false;  ///< start_plan_ serves only the first pass
   bool correcting_ = false;
 };
 

@@ -109,7 +109,10 @@ class TrackingController : public Controller {
   /// the vehicle actually moves.
   virtual SteeringDecision steer(const Measurement& m, const PathProgress& progress,
                                  double motion_sign) noexcept = 0;
-  virtual void on_reset() {}
+  /// After reset(): the measurement it was given and the progress it set up
+  /// (the control point's projection on the segment the run starts on).
+  /// May allocate: reset() is not the control step.
+  virtual void on_reset(const Measurement& /*m*/, const PathProgress& /*progress*/) {}
 
   Pose2 control_point(const VehicleState& s) const {
     return trailer_point_pose(g_, s, params_.control_offset_m);

@@ -60,6 +60,17 @@ std::vector<double> path_articulation_profile(const VehicleGeometry& g,
 /// faster change than that and the hitch is on the axle, it is the path's
 /// own curvature.
 ///
+/// Where the vehicle is when the controller is engaged, for a plan that
+/// starts there rather than on the path: the tracked point's arc length on
+/// the segment, its lateral and heading errors (Projection's convention) and
+/// the articulation.
+struct PlanStart {
+  double s_m = 0.0;
+  double offset_m = 0.0;
+  double heading_rad = 0.0;
+  double articulation_rad = 0.0;
+};
+
 /// Built once per segment (allocates); curvature_at() is allocation-free,
 /// O(1), and clamps s to the segment.
 class AnticipatedCurvature {
@@ -75,9 +86,13 @@ class AnticipatedCurvature {
   /// rate passes' profile stays.
   /// cruise_speed_mps > 0 bounds the plan's steering rate by the vehicle's
   /// max_steer_rate at that speed; 0 plans without that bound.
+  /// start: plan from that state at its arc length, whether or not the
+  /// segment is beyond reach (needs plan_beyond_reach and rate_fraction > 0);
+  /// null: the plan, if any, starts on the path at s = 0. Before start->s_m
+  /// the tables hold the plan's first values.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
                        double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false,
-                       double cruise_speed_mps = 0.0);
+                       double cruise_speed_mps = 0.0, const PlanStart* start = nullptr);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
   /// True when the profile is a plan with offsets from the path.
@@ -105,6 +120,7 @@ class AnticipatedCurvature {
 
  private:
   double step_m_ = 0.1;
+  double origin_m_ = 0.0;  ///< arc length of the tables' first sample (< 0 for a start behind the segment)
   std::vector<double> curvature_per_m_;  ///< travel curvature at s = i * step_m_
   std::vector<double> articulation_rad_;
   std::vector<double> offset_m_;            ///< empty unless planned

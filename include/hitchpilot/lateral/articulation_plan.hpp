@@ -18,11 +18,20 @@
 
 namespace hitchpilot {
 
+/// Bound on the plan's travel-heading error: its Frenet model, in the arc
+/// length of the path, degenerates as the heading error nears 90 deg.
+inline constexpr double kPlanMaxHeadingRad = 1.2;
+
 struct ArticulationPlanSettings {
   double gear = 1.0;                 ///< +1 forward, -1 backward
   double limit_rad = 0.8;            ///< |phi| at most, > 0
   double steer_fraction = 1.0;       ///< share of the tractor's curvature reach in (0, 1]
   double start_articulation_rad = 0.0;
+  /// The trailer's offset and travel-heading error at s = 0 (the path's
+  /// Projection convention); non-zero when the plan starts from where the
+  /// vehicle is rather than on the path. |start_heading_rad| < kPlanMaxHeadingRad.
+  double start_offset_m = 0.0;
+  double start_heading_rad = 0.0;
   /// Largest change of the road-wheel angle per metre of the trailer's
   /// travel, from the steering rate limit at the cruise speed (rad/m); 0: none.
   double max_steer_change_per_m = 0.0;
@@ -52,8 +61,8 @@ struct ArticulationPlan {
 /// at s = i * table_step_m: the kinematic model (algorithm.md, section 1) in
 /// the path's Frenet frame, the tractor curvature as the control within
 /// +-steer_fraction * kappa_max and its road-wheel angle changing by at most
-/// max_steer_change_per_m per metre, |phi| <= limit_rad, e = psi = 0 and
-/// phi = start_articulation_rad at s = 0, solved by IPOPT on a grid of about
+/// max_steer_change_per_m per metre, |phi| <= limit_rad, e, psi and phi
+/// given at s = 0 (start_offset_m, start_heading_rad, start_articulation_rad), solved by IPOPT on a grid of about
 /// plan_step_m. Allocates; deterministic for the same input.
 ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<double>& path_curvature_per_m,
                                    double table_step_m, double plan_step_m, const ArticulationPlanSettings& s);

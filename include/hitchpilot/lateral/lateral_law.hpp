@@ -26,6 +26,10 @@ struct LateralInput {
   /// from this segment's anticipated profile instead of the path's curvature
   /// at the projection (anticipation.hpp). Not owned.
   const AnticipatedCurvature* anticipation = nullptr;
+  /// Arc length ahead of the projection at which the anticipated feed-forward
+  /// is read. The predictive stage sets it to one predicted step: the
+  /// articulation asked for now is reached at the end of that step.
+  double feed_forward_lead_m = 0.0;
 };
 
 /// A lateral law. Implementations are stateless and allocation-free in
