@@ -336,6 +336,42 @@ TEST(ArticulationPlan, ThePaperControllerDocksCloserWithIt) {
   EXPECT_GT(b.lateral_error.max_abs, 0.15);
 }
 
+TEST(ArticulationPlan, TheDockingRunTracksItsPlan) {
+  // What is left of the docking error is the tracking of the plan
+  // (docs/controller.md): the run's deviation from the plan's offsets at the
+  // same arc length, and the articulation's lag behind the plan.
+  const Scenario sc = docking();
+  const Path path(sc.path);
+  const auto c = make_controller(sc, path);
+  const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
+  ASSERT_TRUE(p && p->anticipation(0) && p->anticipation(0)->planned());
+  const AnticipatedCurvature& plan = *p->anticipation(0);
+  const RunResult r = run_scenario(sc);
+  double sum = 0.0, worst = 0.0, behind = 0.0, behind_at = 0.0;
+  int n = 0;
+  for (const TraceRow& row : r.trace) {
+    if (row.segment != 0) continue;
+    const Pose2 cp = trailer_point_pose(sc.vehicle, row.state, 0.0);
+    const Projection at = path.segment(0).project_global(cp.position(), cp.heading_rad);
+    const double off = at.lateral_error_m - plan.offset_at(at.s_m).offset_m;
+    sum += off * off;
+    worst = std::max(worst, std::abs(off));
+    ++n;
+    // Behind: |phi| short of a rising |plan phi| (the plan reverses the
+    // articulation to the negative side through the turn).
+    const double phi_plan = plan.articulation_at(at.s_m);
+    const double short_of = std::abs(phi_plan) - std::abs(row.state.articulation_rad);
+    if (std::abs(phi_plan) > 0.2 && short_of > behind) behind = short_of, behind_at = at.s_m;
+  }
+  ASSERT_GT(n, 100);
+  const double rms = std::sqrt(sum / n);
+  std::printf("docking against its plan: offset from the plan rms %.1f mm, max %.1f mm; articulation at most "
+              "%.3f rad short of the plan's (at s = %.1f m); the plan's own offset rms %.1f mm\n",
+              1000.0 * rms, 1000.0 * worst, behind, behind_at, 1000.0 * plan.plan_summary().offset_rms_m);
+  EXPECT_LT(rms, 0.02);
+  EXPECT_LT(worst, 0.05);
+}
+
 TEST(ArticulationPlan, IsDeterministic) {
   const Scenario sc = docking();
   const Path path(sc.path);

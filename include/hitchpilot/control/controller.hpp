@@ -49,7 +49,9 @@ class Controller {
  public:
   virtual ~Controller() = default;
   virtual std::string_view name() const = 0;
-  /// Forget all progress and start again from this measurement.
+  /// Forget all progress and start again from this measurement. Not part of
+  /// the control step: it may allocate and plan (lombard2026 plans its join
+  /// from an off-path start, tens to hundreds of ms; PredictiveParams::plan_from_start).
   virtual void reset(const Measurement& m) = 0;
   virtual Command step(const Measurement& m) noexcept = 0;
 };
