@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v python3 >/dev/null || { echo "needs python3 (to read aggregate.json)"; exit 1; }
-scripts/build.sh --target hitchpilot >/dev/null
+scripts/build.sh --target hitchpilot_cli >/dev/null
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 {

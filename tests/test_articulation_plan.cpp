@@ -280,6 +280,24 @@ TEST(ArticulationPlan, AStartBehindTheSegmentIsPlannedFromThere) {
   EXPECT_LT(std::abs(a.offset_at(at.s_m + 10.0).offset_m), std::abs(at.lateral_error_m));
 }
 
+TEST(ArticulationPlan, AStartFarBehindTheSegmentIsNotJoinedAlongAPlan) {
+  // 100 m behind a 20 m segment: no join of it, and the tables stay bounded
+  // by the segment's length whatever start a caller gives.
+  Scenario sc = shipped("short-trailer-lane-change");
+  sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-20, 0, 0, 0}}}};
+  sc.start.pose = {100.0, 0.3, 0.0};
+  const Path path(sc.path);
+  auto c = make_controller(sc, path);
+  auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
+  ASSERT_NE(p, nullptr);
+  p->reset(start_measurement(sc));
+  EXPECT_EQ(p->start_plan(), nullptr);
+  const PlanStart far{-1e7, 0.3, 0.0, 0.0};
+  const AnticipatedCurvature a(sc.vehicle, path.segment(0), 0.8, 1.0, true, true, 1.0, &far);
+  ASSERT_TRUE(a.planned());
+  EXPECT_NEAR(a.offset_at(-20.0).offset_m, 0.3, 1e-6);
+}
+
 TEST(ArticulationPlan, NoStartPlanOnThePath) {
   const Scenario sc = shipped("docking");
   const Path path(sc.path);

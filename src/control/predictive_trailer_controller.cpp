@@ -157,6 +157,9 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   // Beyond what the plan models (its articulation limit, a heading across
   // the path): the lateral law and the correction maneuver take it from there.
   if (std::abs(phi) > *p_.max_desired_articulation_rad || std::abs(at.heading_error_rad) >= kPlanMaxHeadingRad) return;
+  // Farther behind the segment than its own length, the approach is not a
+  // join of this segment: the law brings the vehicle there.
+  if (at.s_m < -progress.segment().length_m()) return;
   const AnticipatedCurvature& profile = anticipation_[start_segment_];
   const AnticipatedCurvature::PlannedOffset planned = profile.offset_at(at.s_m);
   // Numerically on the profile already: a new plan would change nothing.

@@ -80,8 +80,9 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
   const double length = segment.length_m();
   // A start behind the segment (on the straight extension before it) is
-  // planned from where it is: the tables then begin there.
-  origin_m_ = start && start->s_m < 0.0 && std::isfinite(start->s_m) ? start->s_m : 0.0;
+  // planned from where it is: the tables then begin there, at most one
+  // segment length back (the tables' size is bounded by the segment's).
+  origin_m_ = start && start->s_m < 0.0 && std::isfinite(start->s_m) ? std::max(start->s_m, -length) : 0.0;
   const double span = length - origin_m_;
   // A tenth of the distance over which full steering changes the
   // articulation by 0.05 rad, and at most 10 cm: fine enough that the

@@ -89,7 +89,8 @@ class AnticipatedCurvature {
   /// start: plan from that state at its arc length, whether or not the
   /// segment is beyond reach (needs plan_beyond_reach and rate_fraction > 0);
   /// null: the plan, if any, starts on the path at s = 0. Before start->s_m
-  /// the tables hold the plan's first values.
+  /// the tables hold the plan's first values. A start more than the
+  /// segment's length behind it is planned as if that far behind.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
                        double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false,
                        double cruise_speed_mps = 0.0, const PlanStart* start = nullptr);
