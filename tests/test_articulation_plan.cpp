@@ -219,6 +219,9 @@ TEST(ArticulationPlan, StartsFromAGivenStateAndJoinsThePath) {
   // A start the plan's model cannot express is refused, not planned.
   s.start_offset_m = std::nan("");
   EXPECT_FALSE(plan_articulation(g, path.curvature, path.step_m, 0.2, s).solved);
+  s.start_offset_m = 0.4;
+  s.start_heading_rad = 1.3;  // across the path: beyond kPlanMaxHeadingRad
+  EXPECT_FALSE(plan_articulation(g, path.curvature, path.step_m, 0.2, s).solved);
 }
 
 // The controller reset with the scenario's own start.
@@ -391,16 +394,20 @@ TEST(ArticulationPlan, TheDockingRunTracksItsPlan) {
 }
 
 TEST(ArticulationPlan, IsDeterministic) {
-  const Scenario sc = docking();
-  const Path path(sc.path);
-  const auto c = make_controller(sc, path);
-  const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
-  ASSERT_TRUE(p && p->anticipation(0) && p->anticipation(0)->planned());
-  const RunResult a = run_scenario(sc), b = run_scenario(sc);
-  ASSERT_EQ(a.trace.size(), b.trace.size());
-  for (std::size_t i = 0; i < a.trace.size(); ++i) {
-    ASSERT_EQ(a.trace[i].state.x_m, b.trace[i].state.x_m) << i;
-    ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+  // Docking plans at construction; the short trailer, off its path, also at reset.
+  for (const char* name : {"docking", "short-trailer-lane-change"}) {
+    SCOPED_TRACE(name);
+    const Scenario sc = shipped(name);
+    const Path path(sc.path);
+    const auto c = make_controller(sc, path);
+    const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
+    ASSERT_TRUE(p && p->anticipation(0) && p->anticipation(0)->planned());
+    const RunResult a = run_scenario(sc), b = run_scenario(sc);
+    ASSERT_EQ(a.trace.size(), b.trace.size());
+    for (std::size_t i = 0; i < a.trace.size(); ++i) {
+      ASSERT_EQ(a.trace[i].state.x_m, b.trace[i].state.x_m) << i;
+      ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+    }
   }
 }
 

@@ -268,6 +268,24 @@ TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
   EXPECT_EQ(q.solver.max_iter, def.solver.max_iter);
 }
 
+TEST(ScenarioIo, AFileWithoutNmpcParametersIsCheckedForTheNmpcOnlyWhenItRunsIt) {
+  // Steering this slow at this speed derives an NMPC horizon its shooting
+  // intervals cannot integrate: a problem for the NMPC only.
+  json j = minimal();
+  j["vehicle"]["max_steer_rate"] = 0.1;
+  j["speed"] = 20.0;
+  j["duration"] = 5.0;
+  j["path"][0]["knots"][1] = {200.0, 0.0, 0.0, 0.0};
+  EXPECT_EQ(refused_field(j.dump()), "<accepted>");
+  j["controller"] = "nmpc";
+  EXPECT_EQ(refused_field(j.dump()), "controller.nmpc.horizon");
+  try {
+    parse(j);
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("derived"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ScenarioIo, NmpcFieldsReachTheBuiltController) {
   json j = minimal();
   j["controller"] = {{"name", "nmpc"},
@@ -510,6 +528,10 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.articulation_plan"},
       {"plan_from_start_not_bool", [](json& j) { j["controller"] = {{"articulation_plan_from_start", 0}}; },
        "controller.articulation_plan_from_start"},
+      {"lead_not_bool", [](json& j) { j["controller"] = {{"feed_forward_lead", "yes"}}; },
+       "controller.feed_forward_lead"},
+      {"nmpc_horizon_beyond_cap", [](json& j) { j["controller"] = {{"nmpc", {{"horizon", 1e6}, {"substeps", 1}}}}; },
+       "controller.nmpc.horizon"},
       {"nmpc_not_object", [](json& j) { j["controller"] = {{"nmpc", 3}}; }, "controller.nmpc"},
       {"nmpc_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"horizont", 3.0}}}}; }, "controller.nmpc.horizont"},
       {"nmpc_weight_unknown", [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"lat", 1.0}}}}}}; },

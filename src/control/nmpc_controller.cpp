@@ -23,7 +23,7 @@ namespace hitchpilot {
 
 namespace {
 
-void require(bool ok, const char* field, const char* what) {
+void require(bool ok, const char* field, const std::string& what) {
   if (!ok) throw std::invalid_argument(std::string(field) + ": " + what);
 }
 
@@ -44,11 +44,16 @@ nmpc::Transcription::Config transcription_config(const VehicleGeometry& g, const
 
 }  // namespace
 
+// Longer than any maneuver's preview; beyond it a shooting interval's RK4
+// step would span minutes of travel.
+constexpr double kMaxHorizonS = 120.0;
+
 NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
   NmpcParams r = *this;
   const double cruise = r.tracking.speed.cruise_mps;
   require(std::isfinite(cruise) && cruise > 0.0, "speed", "must be > 0");
   require(horizon_steps >= 2 && horizon_steps <= 200, "horizon_steps", "must be an integer in [2, 200]");
+  const bool derived_horizon = !r.horizon_s;
   if (!r.horizon_s) {
     // Long enough to see the trailer's own response in reverse (a distance
     // of the order of its wheelbase) and to sweep the steering a few times
@@ -57,13 +62,17 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
     const double along_m = 0.8 * (g.trailer_wheelbase_m + std::abs(g.hitch_offset_m));
     r.horizon_s = std::max(along_m / cruise, 3.0 * sweep_s);
   }
-  require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0, "horizon", "must be > 0 s");
+  require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0 && *r.horizon_s <= kMaxHorizonS, "horizon",
+          "must be > 0 s and at most 120 s");
   require(r.substeps >= 0 && r.substeps <= 50, "substeps", "must be 0 (auto) or in [1, 50]");
   if (r.substeps == 0) {
     const double auto_substeps = std::ceil(cruise * r.step_s() / 0.25 - 1e-9);
     require(auto_substeps <= 50.0, "horizon",
-            "too long for its horizon_steps: each shooting interval would need more than 50 RK4 substeps of "
-            "0.25 m; give a shorter horizon or more horizon_steps");
+            std::string(derived_horizon ? "the horizon derived from max_steer / max_steer_rate, the trailer and the "
+                                          "speed is"
+                                        : "is") +
+                " too long for its horizon_steps: each shooting interval would need more than 50 RK4 substeps "
+                "of 0.25 m; give a shorter horizon or more horizon_steps");
     r.substeps = std::max(1, static_cast<int>(auto_substeps));
   }
   if (!r.max_articulation_rad) r.max_articulation_rad = 0.9 * g.max_articulation();

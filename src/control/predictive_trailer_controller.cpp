@@ -168,8 +168,9 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
       std::abs(phi - profile.articulation_at(at.s_m)) < kStartOnPlanRad)
     return;
   // Bounded by the steering rate, unlike the beyond-reach plan: the join
-  // starts at once, with the steering wherever it is, and an unbounded join
-  // is a bang-bang the actuator lags (docs/controller.md, "Joining from the start").
+  // starts at once, and an unbounded join is a bang-bang the actuator lags
+  // (docs/controller.md, "Joining from the start"). Its first curvature is
+  // free, not the measured steering's.
   const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, phi};
   start_plan_.emplace(geometry(), progress.segment(), *p_.max_desired_articulation_rad, p_.anticipation,
                       p_.hitch_transient, true, p_.tracking.speed.cruise_mps, &start);
@@ -192,6 +193,9 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
 
   SteeringDecision d;
   if (seg.direction() == Direction::kBackward) {
+    // The statechart judges the articulation the trailer has against the one
+    // wanted where it is now, so no feed-forward lead here (the predictive
+    // stage's lead is about where each predicted step ends).
     const double phi_des = stage_.desired_articulation(
         {progress.projection(), &seg, travel_sign, travel_sign * p_.tracking.control_offset_m, ahead});
     const double gap = correction_gap(p_.correction_trigger, m.state.articulation_rad, phi_des);

@@ -378,7 +378,8 @@ class ScenarioParser {
     if (const json* m = top.optional("measurement")) measurement(*m, sc);
     if (const json* d = top.optional("disturbances")) sc.disturbances = disturbances(*d, sc.duration_s);
 
-    check_buildable(sc);
+    const json* ctl = top.optional("controller");
+    check_buildable(sc, ctl && ctl->is_object() && ctl->contains("nmpc"));
     return sc;
   }
 
@@ -892,7 +893,7 @@ class ScenarioParser {
 
   // Everything the run will build must build now, so that an invalid
   // scenario is refused before any output is written.
-  void check_buildable(const Scenario& sc) const {
+  void check_buildable(const Scenario& sc, bool nmpc_given) const {
     std::optional<Path> built;
     try {
       built.emplace(sc.path);
@@ -905,17 +906,22 @@ class ScenarioParser {
       const auto [member, reason] = split_reason(e.what());
       fail(member.empty() ? std::string("controller") : controller_field(member), reason);
     }
-    // The NMPC's parameters are checked whichever controller the file names:
-    // `hitchpilot compare --controllers` may run the NMPC on it.
-    try {
-      NmpcParams p = sc.nmpc;
-      p.tracking = sc.predictive.tracking;
-      p.tracking.speed.cruise_mps = sc.speed_mps;
-      (void)p.resolved(sc.vehicle);
-    } catch (const std::invalid_argument& e) {
-      const auto [member, reason] = split_reason(e.what());
-      fail(member.empty() ? std::string("controller.nmpc") : member == "speed" ? member : "controller.nmpc." + member,
-           reason);
+    // Given NMPC parameters are checked whichever controller the file names
+    // (`hitchpilot compare --controllers` may run the NMPC on it); a file
+    // that gives none is checked for the NMPC only when it runs it, so that
+    // a scenario valid for the paper's controller stays valid.
+    if (sc.controller == "nmpc" || nmpc_given) {
+      try {
+        NmpcParams p = sc.nmpc;
+        p.tracking = sc.predictive.tracking;
+        p.tracking.speed.cruise_mps = sc.speed_mps;
+        (void)p.resolved(sc.vehicle);
+      } catch (const std::invalid_argument& e) {
+        const auto [member, reason] = split_reason(e.what());
+        fail(member.empty() ? std::string("controller.nmpc")
+                            : member == "speed" ? member : "controller.nmpc." + member,
+             reason);
+      }
     }
     // A controller or plant may check more than the shared parameters. The
     // articulation plan checks nothing (a failed plan falls back) and costs

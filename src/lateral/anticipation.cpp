@@ -133,7 +133,8 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   // vehicle is not expected behind that point.
   std::size_t first = 0;
   if (start && start->s_m > 0.0)
-    first = std::min(static_cast<std::size_t>(std::lround((start->s_m - origin_m_) / step_m_)), n - 1);
+    first = static_cast<std::size_t>(
+        std::lround(std::min((start->s_m - origin_m_) / step_m_, static_cast<double>(n - 1))));
   std::vector<double> path_curvature(n - first);
   for (std::size_t i = first; i < n; ++i) path_curvature[i - first] = gear * body_curvature[i];
   ArticulationPlanSettings ps;

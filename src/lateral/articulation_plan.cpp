@@ -91,7 +91,7 @@ class PlanTnlp final : public Ipopt::TNLP {
       l[3] = -kmax, u[3] = kmax;
     }
     xl[0] = xu[0] = s_.start_offset_m;
-    xl[1] = xu[1] = std::clamp(s_.start_heading_rad, -kPlanMaxHeadingRad, kPlanMaxHeadingRad);
+    xl[1] = xu[1] = s_.start_heading_rad;
     xl[2] = xu[2] = std::clamp(s_.start_articulation_rad, -s_.limit_rad, s_.limit_rad);
     const Index continuity = kRows * (nodes_ - 1);
     for (Index r = 0; r < continuity; ++r) gl[r] = gu[r] = 0.0;
@@ -272,7 +272,9 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
                                    double table_step_m, double plan_step_m, const ArticulationPlanSettings& s) {
   ArticulationPlan out;
   if (path_curvature.size() < 2 || !(table_step_m > 0.0) || !(plan_step_m > 0.0)) return out;
-  if (!std::isfinite(s.start_offset_m) || !std::isfinite(s.start_heading_rad) ||
+  // A start the model cannot hold (a heading across the path) is refused
+  // rather than planned from a clamped, different state.
+  if (!std::isfinite(s.start_offset_m) || !(std::abs(s.start_heading_rad) < kPlanMaxHeadingRad) ||
       !std::isfinite(s.start_articulation_rad))
     return out;
   const double length = table_step_m * static_cast<double>(path_curvature.size() - 1);
@@ -292,7 +294,7 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
                                       s.steer_fraction * g.max_curvature_per_m());
   }
   guess[0] = s.start_offset_m;
-  guess[1] = std::clamp(s.start_heading_rad, -kPlanMaxHeadingRad, kPlanMaxHeadingRad);
+  guess[1] = s.start_heading_rad;
   guess[2] = std::clamp(s.start_articulation_rad, -s.limit_rad, s.limit_rad);
 
   const std::lock_guard<std::mutex> lock(detail::ipopt_mutex());

@@ -50,6 +50,18 @@ std::vector<double> path_articulation_profile(const VehicleGeometry& g,
                                               const std::vector<double>& body_curvature_per_m,
                                               double step_m, double gear);
 
+/// Where the vehicle is when the controller is engaged, for a plan that
+/// starts there rather than on the path: the tracked point's arc length on
+/// the segment, its lateral and heading errors (Projection's convention) and
+/// the articulation. The plan's first tractor curvature is free: it does not
+/// start from the measured steering angle.
+struct PlanStart {
+  double s_m = 0.0;
+  double offset_m = 0.0;
+  double heading_rad = 0.0;
+  double articulation_rad = 0.0;
+};
+
 /// The feed-forward curvature profile of one segment: at arc length s, the
 /// travel curvature whose steady-state articulation is the articulation the
 /// trailer must have at s so that, changing at rate_fraction of its fastest
@@ -60,19 +72,9 @@ std::vector<double> path_articulation_profile(const VehicleGeometry& g,
 /// faster change than that and the hitch is on the axle, it is the path's
 /// own curvature.
 ///
-/// Where the vehicle is when the controller is engaged, for a plan that
-/// starts there rather than on the path: the tracked point's arc length on
-/// the segment, its lateral and heading errors (Projection's convention) and
-/// the articulation.
-struct PlanStart {
-  double s_m = 0.0;
-  double offset_m = 0.0;
-  double heading_rad = 0.0;
-  double articulation_rad = 0.0;
-};
-
 /// Built once per segment (allocates); curvature_at() is allocation-free,
-/// O(1), and clamps s to the segment.
+/// O(1), and clamps s to the tables (the segment, and before it back to a
+/// start behind it).
 class AnticipatedCurvature {
  public:
   /// rate_fraction in [0, 1]: the share of the full-steering rate the
@@ -122,7 +124,7 @@ class AnticipatedCurvature {
  private:
   double step_m_ = 0.1;
   double origin_m_ = 0.0;  ///< arc length of the tables' first sample (< 0 for a start behind the segment)
-  std::vector<double> curvature_per_m_;  ///< travel curvature at s = i * step_m_
+  std::vector<double> curvature_per_m_;  ///< travel curvature at s = origin_m_ + i * step_m_
   std::vector<double> articulation_rad_;
   std::vector<double> offset_m_;            ///< empty unless planned
   std::vector<double> heading_offset_rad_;  ///< empty unless planned
