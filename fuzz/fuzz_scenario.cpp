@@ -1,7 +1,7 @@
 // libFuzzer target: arbitrary bytes as a scenario file. Whatever parses must
 // build its path, pass through the feasibility check and drive a few control
 // periods of lombard2026 on the kinematic plant with finite numbers
-// throughout. Anything else than a ScenarioError escaping, a sanitizer report
+// throughout (with its articulation plans on one input in eight). Anything else than a ScenarioError escaping, a sanitizer report
 // or a non-finite value is a finding.
 
 #include <cmath>
@@ -44,6 +44,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   // A few control periods only: the point is the numbers, not the maneuver.
   sc.duration_s = std::min(sc.duration_s, 10.0 * sc.control_period_s);
+  // The articulation plans (beyond reach, and the join from an off-path
+  // start, which nearly every input has) are IPOPT solves of tens of ms:
+  // run them on one input in eight, chosen by the input itself so that a
+  // finding replays, and keep the parser's throughput for the rest.
+  if (size % 8 != 0) sc.predictive.plan_beyond_reach = false;
   const RunResult run = run_scenario(sc, "lombard2026", "kinematic");
   for (const TraceRow& row : run.trace) {
     require(std::isfinite(row.steer_command_rad) && std::isfinite(row.speed_command_mps), "non-finite command");
