@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -236,6 +237,24 @@ Scenario shipped(const std::string& name) {
   return io::load_scenario_file(std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/" + name + ".json");
 }
 
+// The control point of the scenario's start, projected on its first segment.
+Projection start_projection(const Scenario& sc, const Path& path) {
+  const Pose2 cp = trailer_point_pose(sc.vehicle, start_measurement(sc).state, sc.predictive.tracking.control_offset_m);
+  return path.segment(0).project_global(cp.position(), cp.heading_rad);
+}
+
+// The paper's controller for the scenario, reset on its own start.
+struct ResetController {
+  std::unique_ptr<Controller> owner;
+  PredictiveTrailerController* controller = nullptr;
+};
+ResetController reset_on_start(const Scenario& sc, const Path& path) {
+  ResetController r{make_controller(sc, path)};
+  r.controller = dynamic_cast<PredictiveTrailerController*>(r.owner.get());
+  if (r.controller) r.controller->reset(start_measurement(sc));
+  return r;
+}
+
 TEST(ArticulationPlan, ResetPlansTheJoinFromTheMeasuredStart) {
   // The shipped starts are parallel to the path; the last case turns one.
   for (const char* name : {"short-trailer-lane-change", "circle-forward", "line-backward", "turned"}) {
@@ -246,24 +265,19 @@ TEST(ArticulationPlan, ResetPlansTheJoinFromTheMeasuredStart) {
       sc.start.articulation_rad = -0.05;
     }
     const Path path(sc.path);
-    auto c = make_controller(sc, path);
-    auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
-    ASSERT_NE(p, nullptr);
-    const Measurement m = start_measurement(sc);
-    p->reset(m);
-    const AnticipatedCurvature* plan = p->start_plan();
+    const ResetController c = reset_on_start(sc, path);
+    ASSERT_NE(c.controller, nullptr);
+    const AnticipatedCurvature* plan = c.controller->start_plan();
     ASSERT_NE(plan, nullptr);
     ASSERT_TRUE(plan->planned());
     // The plan starts where the control point is, in the errors' own
     // convention and sign: the lateral law then sees no error against it.
-    const Projection at = path.segment(0).project_global(
-        trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m).position(),
-        trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m).heading_rad);
+    const Projection at = start_projection(sc, path);
     const AnticipatedCurvature::PlannedOffset d = plan->offset_at(at.s_m);
     EXPECT_NEAR(d.offset_m, at.lateral_error_m, 2e-3) << "at s = " << at.s_m;
     EXPECT_NEAR(d.heading_rad, at.heading_error_rad, 2e-3);
     if (std::string(name) == "turned") EXPECT_GT(std::abs(at.heading_error_rad), 0.05);
-    EXPECT_NEAR(plan->articulation_at(at.s_m), m.state.articulation_rad, 2e-3);
+    EXPECT_NEAR(plan->articulation_at(at.s_m), start_measurement(sc).state.articulation_rad, 2e-3);
   }
 }
 
@@ -271,9 +285,7 @@ TEST(ArticulationPlan, AStartBehindTheSegmentIsPlannedFromThere) {
   // circle-forward starts 2 m before its path, on the straight extension.
   const Scenario sc = shipped("circle-forward");
   const Path path(sc.path);
-  const Measurement m = start_measurement(sc);
-  const Pose2 cp = trailer_point_pose(sc.vehicle, m.state, sc.predictive.tracking.control_offset_m);
-  const Projection at = path.segment(0).project_global(cp.position(), cp.heading_rad);
+  const Projection at = start_projection(sc, path);
   ASSERT_LT(at.s_m, -1.0);
   const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, 0.0};
   const AnticipatedCurvature a(sc.vehicle, path.segment(0), 0.8, 1.0, true, true, sc.speed_mps, &start);
@@ -290,11 +302,9 @@ TEST(ArticulationPlan, AStartFarBehindTheSegmentIsNotJoinedAlongAPlan) {
   sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-20, 0, 0, 0}}}};
   sc.start.pose = {100.0, 0.3, 0.0};
   const Path path(sc.path);
-  auto c = make_controller(sc, path);
-  auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
-  ASSERT_NE(p, nullptr);
-  p->reset(start_measurement(sc));
-  EXPECT_EQ(p->start_plan(), nullptr);
+  const ResetController c = reset_on_start(sc, path);
+  ASSERT_NE(c.controller, nullptr);
+  EXPECT_EQ(c.controller->start_plan(), nullptr);
   const PlanStart far{-1e7, 0.3, 0.0, 0.0};
   const AnticipatedCurvature a(sc.vehicle, path.segment(0), 0.8, 1.0, true, true, 1.0, &far);
   ASSERT_TRUE(a.planned());
@@ -304,11 +314,9 @@ TEST(ArticulationPlan, AStartFarBehindTheSegmentIsNotJoinedAlongAPlan) {
 TEST(ArticulationPlan, NoStartPlanOnThePath) {
   const Scenario sc = shipped("docking");
   const Path path(sc.path);
-  auto c = make_controller(sc, path);
-  auto* p = dynamic_cast<PredictiveTrailerController*>(c.get());
-  ASSERT_NE(p, nullptr);
-  p->reset(start_measurement(sc));
-  EXPECT_EQ(p->start_plan(), nullptr);
+  const ResetController c = reset_on_start(sc, path);
+  ASSERT_NE(c.controller, nullptr);
+  EXPECT_EQ(c.controller->start_plan(), nullptr);
 }
 
 TEST(ArticulationPlan, JoiningAlongTheStartPlanCutsTheError) {

@@ -8,6 +8,7 @@
 #include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
+#include "hitchpilot/sim/simulation.hpp"
 
 namespace hitchpilot::cli {
 
@@ -16,11 +17,18 @@ namespace {
 const char* to_string(Averaging a) { return a == Averaging::kMean ? "mean" : "terminal-articulation"; }
 const char* to_string(CorrectionTrigger t) { return t == CorrectionTrigger::kShrink ? "shrink" : "absolute"; }
 
+// One line per articulation plan: its own deviation, steering rate and solve.
+void print_plan(const char* kind, std::size_t segment, const char* why, const AnticipatedCurvature& a,
+                double speed_mps) {
+  const auto& plan = a.plan_summary();
+  std::printf("  %s, path[%zu] %s: planned offset rms %.1f mm, max %.1f mm; "
+              "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
+              kind, segment, why, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
+              plan.max_steer_change_per_m * speed_mps, plan.iterations, plan.solve_time_ms);
+}
+
 void print_nmpc(const Scenario& sc) {
-  NmpcParams p = sc.nmpc;
-  p.tracking = sc.predictive.tracking;
-  p.tracking.speed.cruise_mps = sc.speed_mps;
-  const NmpcParams r = p.resolved(sc.vehicle);
+  const NmpcParams r = nmpc_params(sc).resolved(sc.vehicle);
   const NmpcWeights& w = r.weights;
   const NmpcSolverOptions& o = r.solver;
   std::printf("  nmpc (peer)\n");
@@ -49,8 +57,7 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
       print_error(e.what());
       return kExitInvalidInput;
     }
-    PredictiveParams p = sc.predictive;
-    p.tracking.speed.cruise_mps = sc.speed_mps;
+    const PredictiveParams p = predictive_params(sc);
     const PredictiveParams r = p.resolved(sc.vehicle);
     const VehicleGeometry& g = sc.vehicle;
     std::printf("%s (%s): L1 %.2f m, L2 %.2f m, M %+.2f m, max steer %.3f rad, %.3f rad/s, speed %.2f m/s\n",
@@ -75,25 +82,15 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     hitchpilot::PredictiveTrailerController c(g, path, p);
     for (std::size_t i = 0; i < path.segment_count(); ++i) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
-      if (!a || !a->planned()) continue;
-      const auto& plan = a->plan_summary();
-      std::printf("  articulation plan, path[%zu]          beyond reach: planned offset rms %.1f mm, max %.1f mm; "
-                  "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
-                  i, 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
-                  plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
+      if (a && a->planned()) print_plan("articulation plan", i, "         beyond reach", *a, sc.speed_mps);
     }
     // The join from the scenario's start is planned when the controller is reset.
     Measurement start;
     start.state = initial_state(sc);
     start.steer_rad = sc.start.steer_rad;
     c.reset(start);
-    if (const hitchpilot::AnticipatedCurvature* a = c.start_plan()) {
-      const auto& plan = a->plan_summary();
-      std::printf("  start plan, path[%zu]                 joining from the start: planned offset rms %.1f mm, max %.1f mm; "
-                  "steering up to %.3f rad/s at cruise (%d IPOPT iterations, %.0f ms)\n",
-                  c.start_segment(), 1000.0 * plan.offset_rms_m, 1000.0 * plan.offset_max_m,
-                  plan.max_steer_change_per_m * sc.speed_mps, plan.iterations, plan.solve_time_ms);
-    }
+    if (const hitchpilot::AnticipatedCurvature* a = c.start_plan())
+      print_plan("start plan", c.start_segment(), "                joining from the start", *a, sc.speed_mps);
     if (nmpc || sc.controller == "nmpc") print_nmpc(sc);
   }
   return kExitOk;

@@ -147,7 +147,6 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   correcting_ = false;
   start_plan_.reset();
   start_segment_ = progress.segment_index();
-  left_start_segment_ = false;
   if (!p_.plan_from_start || !p_.plan_beyond_reach || p_.anticipation <= 0.0 || anticipation_.empty()) return;
   const Projection& at = progress.projection();
   const double phi = m.state.articulation_rad;
@@ -185,9 +184,10 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const double travel_sign = sign_of(seg.direction());
   const double cruise = p_.tracking.speed.cruise_mps;
   const PredictedState x{m.state, m.steer_rad};
-  if (progress.segment_index() != start_segment_) left_start_segment_ = true;
+  // The progress never returns to the segment a run starts on (retry legs
+  // have their own indices), so this is the start plan's first and only pass.
   const AnticipatedCurvature* ahead =
-      start_plan_ && !left_start_segment_
+      start_plan_ && progress.segment_index() == start_segment_
           ? &*start_plan_
           : (anticipation_.empty() ? nullptr : &anticipation_[progress.segment_index()]);
 

@@ -912,10 +912,7 @@ class ScenarioParser {
     // a scenario valid for the paper's controller stays valid.
     if (sc.controller == "nmpc" || nmpc_given) {
       try {
-        NmpcParams p = sc.nmpc;
-        p.tracking = sc.predictive.tracking;
-        p.tracking.speed.cruise_mps = sc.speed_mps;
-        (void)p.resolved(sc.vehicle);
+        (void)nmpc_params(sc).resolved(sc.vehicle);
       } catch (const std::invalid_argument& e) {
         const auto [member, reason] = split_reason(e.what());
         fail(member.empty() ? std::string("controller.nmpc")

@@ -20,22 +20,25 @@ std::vector<std::string> controller_names() {
 }
 std::vector<std::string> plant_names() { return {"kinematic", "dynamic", "mujoco"}; }
 
+PredictiveParams predictive_params(const Scenario& sc) {
+  PredictiveParams p = sc.predictive;
+  p.tracking.speed.cruise_mps = sc.speed_mps;
+  return p;
+}
+
+NmpcParams nmpc_params(const Scenario& sc) {
+  NmpcParams p = sc.nmpc;
+  p.tracking = predictive_params(sc).tracking;
+  return p;
+}
+
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path, const std::string& name) {
   const std::string n = name.empty() ? sc.controller : name;
-  if (n == "lombard2026") {
-    PredictiveParams p = sc.predictive;
-    p.tracking.speed.cruise_mps = sc.speed_mps;
-    return std::make_unique<PredictiveTrailerController>(sc.vehicle, path, p);
-  }
+  if (n == "lombard2026") return std::make_unique<PredictiveTrailerController>(sc.vehicle, path, predictive_params(sc));
   BaselineParams b = sc.baseline;
-  b.tracking = sc.predictive.tracking;
-  b.tracking.speed.cruise_mps = sc.speed_mps;
+  b.tracking = predictive_params(sc).tracking;
   if (auto c = make_baseline_controller(n, sc.vehicle, path, b)) return c;
-  if (n == "nmpc") {
-    NmpcParams p = sc.nmpc;
-    p.tracking = b.tracking;
-    return make_nmpc_controller(sc.vehicle, path, p);
-  }
+  if (n == "nmpc") return make_nmpc_controller(sc.vehicle, path, nmpc_params(sc));
   throw std::invalid_argument("controller: unknown controller \"" + n + "\"");
 }
 

@@ -124,7 +124,6 @@ class PredictiveTrailerController final : public TrackingController {
   std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
   std::optional<AnticipatedCurvature> start_plan_;  ///< from the measured start, or empty
   std::size_t start_segment_ = 0;
-  bool left_start_segment_ = false;  ///< start_plan_ serves only the first pass
   bool correcting_ = false;
 };
 

@@ -58,6 +58,12 @@ struct RunResult {
   RunSummary summary;
 };
 
+/// The parameters make_controller() gives the paper's controller and the
+/// NMPC for a scenario: their own, with the scenario's tracking settings and
+/// its speed as the cruise speed (unresolved: derived fields stay empty).
+PredictiveParams predictive_params(const Scenario& sc);
+NmpcParams nmpc_params(const Scenario& sc);
+
 /// Builds the controller named in the scenario (or `controller_name` when not
 /// empty). Throws std::invalid_argument for an unknown name or bad parameters.
 std::unique_ptr<Controller> make_controller(const Scenario& sc, const Path& path,
