@@ -115,5 +115,7 @@ endif()
 # --- tools that regenerate the figures in docs/
 add_executable(horizon_sweep tools/horizon_sweep.cpp)
 target_link_libraries(horizon_sweep PRIVATE hitchpilot)
+add_executable(plan_feed_forward tools/plan_feed_forward.cpp)
+target_link_libraries(plan_feed_forward PRIVATE hitchpilot hitchpilot_io)
 add_executable(ablation tools/ablation.cpp)
 target_link_libraries(ablation PRIVATE hitchpilot hitchpilot_io)

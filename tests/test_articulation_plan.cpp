@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -365,6 +367,42 @@ TEST(ArticulationPlan, ThePaperControllerDocksCloserWithIt) {
   EXPECT_GT(b.lateral_error.max_abs, 0.15);
 }
 
+// A run's control point against the plan it followed on segment 0: the
+// deviation from the plan's offsets at the same arc length, and the
+// articulation's largest shortfall behind a rising plan articulation.
+struct PlanTracking {
+  double rms_m = 0.0, worst_m = 0.0, behind_rad = 0.0, behind_at_m = 0.0;
+  int rows = 0;
+};
+
+PlanTracking tracking_of_plan(const Scenario& sc, const Path& path, const AnticipatedCurvature& plan,
+                              const RunResult& r) {
+  PlanTracking t;
+  double sum = 0.0;
+  for (const TraceRow& row : r.trace) {
+    if (row.segment != 0) continue;
+    const Pose2 cp = trailer_point_pose(sc.vehicle, row.state, 0.0);
+    const Projection at = path.segment(0).project_global(cp.position(), cp.heading_rad);
+    const double off = at.lateral_error_m - plan.offset_at(at.s_m).offset_m;
+    sum += off * off;
+    t.worst_m = std::max(t.worst_m, std::abs(off));
+    ++t.rows;
+    // Behind: |phi| short of a rising |plan phi| (the plan reverses the
+    // articulation to the negative side through the turn).
+    const double phi_plan = plan.articulation_at(at.s_m);
+    const double short_of = std::abs(phi_plan) - std::abs(row.state.articulation_rad);
+    if (std::abs(phi_plan) > 0.2 && short_of > t.behind_rad) t.behind_rad = short_of, t.behind_at_m = at.s_m;
+  }
+  t.rms_m = t.rows ? std::sqrt(sum / t.rows) : 0.0;
+  return t;
+}
+
+const AnticipatedCurvature& plan_of(const Controller& c) {
+  const auto* p = dynamic_cast<const PredictiveTrailerController*>(&c);
+  if (!p || !p->anticipation(0) || !p->anticipation(0)->planned()) throw std::logic_error("no plan on segment 0");
+  return *p->anticipation(0);
+}
+
 TEST(ArticulationPlan, TheDockingRunTracksItsPlan) {
   // What is left of the docking error is the tracking of the plan
   // (docs/controller.md): the run's deviation from the plan's offsets at the
@@ -372,33 +410,66 @@ TEST(ArticulationPlan, TheDockingRunTracksItsPlan) {
   const Scenario sc = docking();
   const Path path(sc.path);
   const auto c = make_controller(sc, path);
-  const auto* p = dynamic_cast<const PredictiveTrailerController*>(c.get());
-  ASSERT_TRUE(p && p->anticipation(0) && p->anticipation(0)->planned());
-  const AnticipatedCurvature& plan = *p->anticipation(0);
-  const RunResult r = run_scenario(sc);
-  double sum = 0.0, worst = 0.0, behind = 0.0, behind_at = 0.0;
-  int n = 0;
-  for (const TraceRow& row : r.trace) {
-    if (row.segment != 0) continue;
-    const Pose2 cp = trailer_point_pose(sc.vehicle, row.state, 0.0);
-    const Projection at = path.segment(0).project_global(cp.position(), cp.heading_rad);
-    const double off = at.lateral_error_m - plan.offset_at(at.s_m).offset_m;
-    sum += off * off;
-    worst = std::max(worst, std::abs(off));
-    ++n;
-    // Behind: |phi| short of a rising |plan phi| (the plan reverses the
-    // articulation to the negative side through the turn).
-    const double phi_plan = plan.articulation_at(at.s_m);
-    const double short_of = std::abs(phi_plan) - std::abs(row.state.articulation_rad);
-    if (std::abs(phi_plan) > 0.2 && short_of > behind) behind = short_of, behind_at = at.s_m;
-  }
-  ASSERT_GT(n, 100);
-  const double rms = std::sqrt(sum / n);
+  const AnticipatedCurvature& plan = plan_of(*c);
+  const PlanTracking t = tracking_of_plan(sc, path, plan, run_scenario(sc));
+  ASSERT_GT(t.rows, 100);
   std::printf("docking against its plan: offset from the plan rms %.1f mm, max %.1f mm; articulation at most "
               "%.3f rad short of the plan's (at s = %.1f m); the plan's own offset rms %.1f mm\n",
-              1000.0 * rms, 1000.0 * worst, behind, behind_at, 1000.0 * plan.plan_summary().offset_rms_m);
-  EXPECT_LT(rms, 0.02);
-  EXPECT_LT(worst, 0.05);
+              1000.0 * t.rms_m, 1000.0 * t.worst_m, t.behind_rad, t.behind_at_m,
+              1000.0 * plan.plan_summary().offset_rms_m);
+  EXPECT_LT(t.rms_m, 0.02);
+  EXPECT_LT(t.worst_m, 0.05);
+}
+
+TEST(ArticulationPlan, TheSteeringFeedForwardHoldsTheRunToItsPlan) {
+  // With the plan's steering fed forward, a vehicle on the plan is given the
+  // plan's steering, so the clean closed loop stays closer to the
+  // (rate-bounded) plan than the feedback alone holds it to the same plan.
+  Scenario fed = docking();
+  fed.predictive.plan_steering_feed_forward = true;
+  Scenario alone = docking();
+  alone.predictive.plan_steer_rate_limit = true;
+  const Path path(fed.path);
+  const auto c_fed = make_controller(fed, path);
+  const auto c_alone = make_controller(alone, path);
+  const AnticipatedCurvature& plan = plan_of(*c_fed);
+  // The same rate-bounded plan for both runs.
+  ASSERT_EQ(plan.plan_summary().offset_rms_m, plan_of(*c_alone).plan_summary().offset_rms_m);
+  EXPECT_LE(plan.plan_summary().max_steer_change_per_m, fed.vehicle.max_steer_rate_radps / fed.speed_mps * 1.001);
+  const RunResult r_fed = run_scenario(fed), r_alone = run_scenario(alone);
+  const PlanTracking a = tracking_of_plan(fed, path, plan, r_fed), b = tracking_of_plan(alone, path, plan, r_alone);
+  std::printf("docking against its rate-bounded plan: offset from the plan rms %.1f / max %.1f mm with the steering "
+              "fed forward, %.1f / %.1f mm without; lateral rms %.1f against %.1f mm; the plan's own %.1f mm\n",
+              1000.0 * a.rms_m, 1000.0 * a.worst_m, 1000.0 * b.rms_m, 1000.0 * b.worst_m,
+              1000.0 * r_fed.summary.lateral_error.rms, 1000.0 * r_alone.summary.lateral_error.rms,
+              1000.0 * plan.plan_summary().offset_rms_m);
+  EXPECT_TRUE(r_fed.summary.reached_end);
+  EXPECT_EQ(r_fed.summary.corrections, 0);
+  EXPECT_LT(a.rms_m, 0.5 * b.rms_m);
+  EXPECT_LT(r_fed.summary.lateral_error.rms, r_alone.summary.lateral_error.rms);
+}
+
+TEST(ArticulationPlan, TheSteeringFeedForwardOnlyActsOnABeyondReachPlan) {
+  // line-backward starts off its path (a start plan, which gets no
+  // feed-forward) on a path within reach (no segment plan): the same run.
+  Scenario sc = shipped("line-backward");
+  Scenario fed = sc;
+  fed.predictive.plan_steering_feed_forward = true;
+  const RunResult a = run_scenario(sc), b = run_scenario(fed);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+}
+
+TEST(ArticulationPlan, TheSteeringFeedForwardNeedsTheControlPointAtTheAxle) {
+  Scenario sc = shipped("docking-trailer-rear");
+  sc.predictive.plan_steering_feed_forward = true;
+  const Path path(sc.path);
+  try {
+    (void)make_controller(sc, path);
+    FAIL() << "accepted a control point off the axle";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("articulation_plan_feed_forward"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ArticulationPlan, IsDeterministic) {

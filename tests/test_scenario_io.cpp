@@ -205,6 +205,17 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(sc.kinematic.max_accel_mps2, 0.8);
 }
 
+TEST(ScenarioIo, ThePlanSteeringFeedForwardMapsOntoTheScenario) {
+  // Off by default; given, it also bounds the plan by the steering rate.
+  EXPECT_FALSE(parse(minimal()).predictive.plan_steering_feed_forward);
+  json j = minimal();
+  j["controller"] = {{"articulation_plan_feed_forward", true}};
+  const hitchpilot::Scenario sc = parse(j);
+  EXPECT_TRUE(sc.predictive.plan_steering_feed_forward);
+  EXPECT_FALSE(sc.predictive.plan_steer_rate_limit);
+  EXPECT_TRUE(sc.predictive.resolved(sc.vehicle).plan_steer_rate_limit);
+}
+
 TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
   json j = minimal();
   j["controller"] = {{"name", "nmpc"},
@@ -530,6 +541,14 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.articulation_plan_from_start"},
       {"lead_not_bool", [](json& j) { j["controller"] = {{"feed_forward_lead", "yes"}}; },
        "controller.feed_forward_lead"},
+      {"plan_feed_forward_not_bool", [](json& j) { j["controller"] = {{"articulation_plan_feed_forward", 1}}; },
+       "controller.articulation_plan_feed_forward"},
+      {"plan_feed_forward_off_axle",
+       [](json& j) {
+         j["controller"] = {{"articulation_plan_feed_forward", true}};
+         j["control_point"] = -1.5;
+       },
+       "controller.articulation_plan_feed_forward"},
       {"nmpc_horizon_beyond_cap", [](json& j) { j["controller"] = {{"nmpc", {{"horizon", 1e6}, {"substeps", 1}}}}; },
        "controller.nmpc.horizon"},
       {"nmpc_not_object", [](json& j) { j["controller"] = {{"nmpc", 3}}; }, "controller.nmpc"},

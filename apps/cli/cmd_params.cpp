@@ -84,6 +84,8 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
       if (a && a->planned()) print_plan("articulation plan", i, "         beyond reach", *a, sc.speed_mps);
     }
+    if (r.plan_steering_feed_forward)
+      std::printf("  articulation_plan_feed_forward        the plans beyond reach (rate-bounded) steer as feed-forward\n");
     // The join from the scenario's start is planned when the controller is reset.
     Measurement start;
     start.state = initial_state(sc);

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "hitchpilot/core/sampled.hpp"
 #include "hitchpilot/lateral/articulation_plan.hpp"
+#include "hitchpilot/vehicle/steering_actuator.hpp"
 
 namespace hitchpilot {
 
@@ -100,6 +102,11 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
           "must be \"closed-form\" or \"candidate-search\"");
   require(std::isfinite(r.tracking.speed.cruise_mps) && r.tracking.speed.cruise_mps > 0.0, "speed",
           "must be > 0");
+  require(!r.plan_steering_feed_forward || r.tracking.control_offset_m == 0.0, "articulation_plan_feed_forward",
+          "needs the control point at the trailer axle (control_point 0): the plan is the axle's motion");
+  // The feed-forward hands the plan's steering to the actuator: it must be
+  // one the actuator can drive (unbounded, it was worse: docs/controller.md).
+  if (r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
   return r;
 }
 
@@ -140,7 +147,40 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
                                  p_.hitch_transient, p_.plan_beyond_reach,
                                  p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0);
     }
+    if (p_.plan_steering_feed_forward) {
+      plan_steer_defect_rad_.reserve(anticipation_.size());
+      for (std::size_t i = 0; i < anticipation_.size(); ++i)
+        plan_steer_defect_rad_.push_back(plan_steer_defect(anticipation_[i], tracked.segment(i)));
+    }
   }
+}
+
+std::vector<double> PredictiveTrailerController::plan_steer_defect(const AnticipatedCurvature& plan,
+                                                                   const PathSegment& segment) const {
+  std::vector<double> defect;
+  if (!plan.planned()) return defect;
+  const VehicleGeometry& g = geometry();
+  const double travel_sign = sign_of(segment.direction());
+  const PredictiveSteering::Horizon& h = travel_sign < 0.0 ? reverse_horizon_ : horizon_;
+  defect.resize(plan.samples());
+  for (std::size_t i = 0; i < plan.samples(); ++i) {
+    // The vehicle on the plan at s: its trailer axle at the planned offset
+    // (left of travel) and heading error, at the planned articulation and
+    // steering, predicted as steer() predicts in the segment's gear.
+    const double s_m =
+        std::clamp(plan.origin_m() + static_cast<double>(i) * plan.step_m(), 0.0, segment.length_m());
+    const Projection on = segment.at(s_m);
+    const AnticipatedCurvature::PlannedOffset off = plan.offset_at(s_m);
+    const double travel_heading = on.heading_rad + (travel_sign < 0.0 ? kPi : 0.0);
+    const Pose2 axle{on.point.x - off.offset_m * std::sin(travel_heading),
+                     on.point.y + off.offset_m * std::cos(travel_heading), on.heading_rad + off.heading_rad};
+    const double steer_plan = plan.planned_steer_at(s_m);
+    const PredictedState x{state_from_trailer(g, axle, plan.articulation_at(s_m)), steer_plan};
+    const PredictiveResult r = predictive_.evaluate(x, segment, on.cursor, travel_sign,
+                                                    travel_sign * p_.tracking.speed.cruise_mps, h, &plan);
+    defect[i] = steer_plan - r.steer_rad;
+  }
+  return defect;
 }
 
 void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgress& progress) {
@@ -216,6 +256,16 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
       predictive_.evaluate(x, seg, progress.projection().cursor, travel_sign, sign * cruise,
                            sign < 0.0 ? reverse_horizon_ : horizon_, ahead);
   d.steer_rad = r.steer_rad;
+  // The plan's steering feed-forward, in the plan's gear only (a correction
+  // maneuver or a braking in the other gear is not on the plan).
+  const std::size_t segment = progress.segment_index();
+  if (!correcting_ && sign == travel_sign && segment < plan_steer_defect_rad_.size() &&
+      !(start_plan_ && segment == start_segment_) && !plan_steer_defect_rad_[segment].empty()) {
+    const AnticipatedCurvature& plan = anticipation_[segment];
+    const double defect = interpolate_uniform(plan_steer_defect_rad_[segment], plan.step_m(),
+                                              progress.projection().s_m - plan.origin_m());
+    d.steer_rad = clamp_abs(r.steer_rad + defect, geometry().max_steer_rad);
+  }
   d.articulation_target_rad = r.first_phi_des_rad;
   return d;
 }

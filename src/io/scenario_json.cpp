@@ -561,6 +561,7 @@ class ScenarioParser {
                           "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
                           "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "articulation_plan_rate_limit",
                           "articulation_plan_from_start", "feed_forward_lead",
+                          "articulation_plan_feed_forward",
                           "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
                           "retry_distance", "measurement_filter_gain", "nmpc"});
@@ -594,6 +595,8 @@ class ScenarioParser {
       p.plan_from_start = boolean(*v, "controller.articulation_plan_from_start");
     if (const json* v = r.optional("feed_forward_lead"))
       p.feed_forward_lead = boolean(*v, "controller.feed_forward_lead");
+    if (const json* v = r.optional("articulation_plan_feed_forward"))
+      p.plan_steering_feed_forward = boolean(*v, "controller.articulation_plan_feed_forward");
     if (const json* v = r.optional("prediction_integrator"))
       p.prediction_integrator = string(*v, "controller.prediction_integrator");
     if (const json* v = r.optional("horizon_steps")) p.horizon_steps = integer(*v, "controller.horizon_steps");

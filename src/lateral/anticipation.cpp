@@ -172,6 +172,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
                      plan.step_m);
   offset_m_.resize(n);
   heading_offset_rad_.resize(n);
+  planned_steer_rad_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double s = static_cast<double>(i > first ? i - first : 0) * step_m_;
     const double phi = interpolate_uniform(plan.articulation_rad, plan.step_m, s);
@@ -179,7 +180,14 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
     curvature_per_m_[i] = gear * steady_state_trailer_curvature(g, phi);
     offset_m_[i] = interpolate_uniform(plan.offset_m, plan.step_m, s);
     heading_offset_rad_[i] = interpolate_uniform(plan.heading_offset_rad, plan.step_m, s);
+    planned_steer_rad_[i] =
+        std::atan(g.tractor_wheelbase_m * interpolate_uniform(plan.tractor_curvature_per_m, plan.step_m, s));
   }
+}
+
+double AnticipatedCurvature::planned_steer_at(double s_m) const {
+  if (planned_steer_rad_.size() < 2) return 0.0;
+  return interpolate_uniform(planned_steer_rad_, step_m_, s_m - origin_m_);
 }
 
 AnticipatedCurvature::PlannedOffset AnticipatedCurvature::offset_at(double s_m) const {

@@ -85,6 +85,16 @@ struct PredictiveParams {
   /// there; false: where the step starts, which follows every ramp of the
   /// profile one predicted step late (docs/controller.md, "Stage two").
   bool feed_forward_lead = true;
+  /// While a beyond-reach plan is followed in its gear, add to the command
+  /// the plan's steering less what Algorithm 1 itself gives on the plan, so
+  /// that a vehicle on the plan gets exactly the plan's steering (a
+  /// feed-forward; the feedback is unchanged). The plan is then bounded by
+  /// the steering rate, whatever plan_steer_rate_limit says. Needs the
+  /// control point at the trailer axle (the plan is the axle's motion), and
+  /// is not applied to the plan from the start. Off by default: on the
+  /// docking path it tracks closer on clean measurements but worse under
+  /// sensor noise and delays (docs/controller.md, "Steering along the plan").
+  bool plan_steering_feed_forward = false;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
@@ -113,6 +123,8 @@ class PredictiveTrailerController final : public TrackingController {
   void on_reset(const Measurement& m, const PathProgress& progress) override;
 
  private:
+  std::vector<double> plan_steer_defect(const AnticipatedCurvature& plan, const PathSegment& segment) const;
+
   PredictiveParams p_;
   std::unique_ptr<LateralLaw> law_;
   TrailerLateralStage stage_;
@@ -121,6 +133,10 @@ class PredictiveTrailerController final : public TrackingController {
   PredictiveSteering predictive_;
   PredictiveSteering::Horizon horizon_;          ///< used moving forward
   PredictiveSteering::Horizon reverse_horizon_;  ///< used moving backward
+  /// plan_steering_feed_forward: per tracked segment, on its profile's
+  /// samples, the plan's steering less Algorithm 1's on the plan; empty
+  /// where there is no plan or no feed-forward.
+  std::vector<std::vector<double>> plan_steer_defect_rad_;
   std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
   std::optional<AnticipatedCurvature> start_plan_;  ///< from the measured start, or empty
   std::size_t start_segment_ = 0;

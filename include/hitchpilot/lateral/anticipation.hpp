@@ -110,6 +110,13 @@ class AnticipatedCurvature {
     double heading_rad = 0.0;
   };
   PlannedOffset offset_at(double s_m) const;
+  /// The plan's road-wheel angle at arc length s_m (the tractor steering that
+  /// drives the trailer along the plan, atan(L1 kappa_1)); 0 unless planned().
+  double planned_steer_at(double s_m) const;
+  /// The tables' samples: s = origin_m() + i * step_m() for i < samples().
+  std::size_t samples() const { return articulation_rad_.size(); }
+  double origin_m() const { return origin_m_; }
+  double step_m() const { return step_m_; }
   /// The plan's own deviation from the path over the segment (its grid),
   /// and IPOPT's iterations; zeros unless planned().
   struct PlanSummary {
@@ -128,6 +135,7 @@ class AnticipatedCurvature {
   std::vector<double> articulation_rad_;
   std::vector<double> offset_m_;            ///< empty unless planned
   std::vector<double> heading_offset_rad_;  ///< empty unless planned
+  std::vector<double> planned_steer_rad_;   ///< empty unless planned
   PlanSummary plan_summary_;
 };
 
