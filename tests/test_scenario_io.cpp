@@ -301,6 +301,7 @@ TEST(ScenarioIo, NmpcFieldsReachTheBuiltController) {
   json j = minimal();
   j["controller"] = {{"name", "nmpc"},
                      {"nmpc", {{"horizon_steps", 12}, {"horizon", 3.0}, {"weights", {{"terminal_lateral", 7.5}}}}}};
+  j["control_period"] = 0.05;
   const hitchpilot::Scenario sc = parse(j);
   const hitchpilot::Path path(sc.path);
   const auto c = hitchpilot::make_controller(sc, path);
@@ -311,6 +312,8 @@ TEST(ScenarioIo, NmpcFieldsReachTheBuiltController) {
   EXPECT_DOUBLE_EQ(n->params().weights.terminal_lateral, 7.5);
   // The scenario's speed and tracking settings are the NMPC's too.
   EXPECT_DOUBLE_EQ(n->params().tracking.speed.cruise_mps, sc.speed_mps);
+  // And its control period, which the first solve assumes.
+  EXPECT_DOUBLE_EQ(n->params().control_period_s, 0.05);
 }
 
 TEST(ScenarioIo, DynamicPlantAndMeasurementFieldsMapOntoTheScenario) {

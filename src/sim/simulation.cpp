@@ -29,6 +29,8 @@ PredictiveParams predictive_params(const Scenario& sc) {
 NmpcParams nmpc_params(const Scenario& sc) {
   NmpcParams p = sc.nmpc;
   p.tracking = predictive_params(sc).tracking;
+  // The period the run steps at, for the first solve (later ones measure it).
+  p.control_period_s = sc.control_period_s;
   return p;
 }
 

@@ -60,7 +60,8 @@ struct RunResult {
 
 /// The parameters make_controller() gives the paper's controller and the
 /// NMPC for a scenario: their own, with the scenario's tracking settings and
-/// its speed as the cruise speed (unresolved: derived fields stay empty).
+/// its speed as the cruise speed, and for the NMPC the scenario's control
+/// period (unresolved: derived fields stay empty).
 PredictiveParams predictive_params(const Scenario& sc);
 NmpcParams nmpc_params(const Scenario& sc);
 
