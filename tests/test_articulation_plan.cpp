@@ -449,15 +449,78 @@ TEST(ArticulationPlan, TheSteeringFeedForwardHoldsTheRunToItsPlan) {
   EXPECT_LT(r_fed.summary.lateral_error.rms, r_alone.summary.lateral_error.rms);
 }
 
-TEST(ArticulationPlan, TheSteeringFeedForwardOnlyActsOnABeyondReachPlan) {
-  // line-backward starts off its path (a start plan, which gets no
-  // feed-forward) on a path within reach (no segment plan): the same run.
-  Scenario sc = shipped("line-backward");
-  Scenario fed = sc;
-  fed.predictive.plan_steering_feed_forward = true;
-  const RunResult a = run_scenario(sc), b = run_scenario(fed);
-  ASSERT_EQ(a.trace.size(), b.trace.size());
-  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+TEST(ArticulationPlan, AVehicleOnThePlanIsGivenThePlansSteering) {
+  // Reversing (docking) and forward (a 90 deg turn within 6 m): the vehicle
+  // put on the plan at arc length s, its projection checked against the
+  // plan's offset and heading; one step of the controller then commands the
+  // plan's steering there, which Algorithm 1 alone does not.
+  Scenario forward;
+  forward.name = "forward-turn";
+  forward.vehicle = turn_vehicle();
+  forward.path = {forward_turn()};
+  forward.duration_s = 60.0;
+  for (const Scenario& base : {docking(), forward}) {
+    SCOPED_TRACE(base.name);
+    Scenario fed = base;
+    fed.predictive.plan_steering_feed_forward = true;
+    Scenario alone = base;
+    alone.predictive.plan_steer_rate_limit = true;  // the same plan
+    const Path path(base.path);
+    const PathSegment& seg = path.segment(0);
+    const double travel_sign = sign_of(seg.direction());
+    double worst_fed = 0.0, worst_alone = 0.0;
+    int samples = 0;
+    // reset() starts each sample afresh.
+    const auto c_fed = make_controller(fed, path);
+    const auto c_alone = make_controller(alone, path);
+    const AnticipatedCurvature& plan = plan_of(*c_fed);
+    for (double fraction : {0.2, 0.3, 0.4, 0.5, 0.6}) {
+      const double s = fraction * seg.length_m();
+      const Projection on = seg.at(s);
+      const AnticipatedCurvature::PlannedOffset off = plan.offset_at(s);
+      // Left of the travel direction by the planned offset.
+      const double travel = on.heading_rad + (travel_sign < 0.0 ? kPi : 0.0);
+      const Pose2 axle{on.point.x - off.offset_m * std::sin(travel), on.point.y + off.offset_m * std::cos(travel),
+                       on.heading_rad + off.heading_rad};
+      const Projection check = seg.project_global(axle.position(), axle.heading_rad);
+      ASSERT_NEAR(check.lateral_error_m, off.offset_m, 1e-3);
+      ASSERT_NEAR(check.heading_error_rad, off.heading_rad, 1e-3);
+      const double steer_plan = plan.planned_steer_at(s);
+      const Measurement m{0.0, state_from_trailer(base.vehicle, axle, plan.articulation_at(s)),
+                          travel_sign * base.speed_mps, steer_plan};
+      c_fed->reset(m);
+      c_alone->reset(m);
+      const Command a = c_fed->step(m), b = c_alone->step(m);
+      ASSERT_EQ(a.status, ControlStatus::kOk);
+      worst_fed = std::max(worst_fed, std::abs(a.steer_rad - steer_plan));
+      worst_alone = std::max(worst_alone, std::abs(b.steer_rad - steer_plan));
+      ++samples;
+    }
+    std::printf("%s: on the plan, the command is at most %.4f rad from the plan's steering with the feed-forward, "
+                "%.4f rad without\n",
+                base.name.c_str(), worst_fed, worst_alone);
+    EXPECT_EQ(samples, 5);
+    EXPECT_LT(worst_fed, 0.01);
+    EXPECT_GT(worst_alone, 0.03);
+  }
+}
+
+TEST(ArticulationPlan, TheSteeringFeedForwardLeavesJoinsAlone) {
+  // line-backward: a join (start plan), no plan beyond reach. cusps-farm-
+  // trailer: a plan beyond reach on its first segment, which the join from
+  // the start serves, so no feed-forward there either.
+  for (const char* name : {"line-backward", "cusps-farm-trailer"}) {
+    SCOPED_TRACE(name);
+    const Scenario sc = shipped(name);
+    Scenario fed = sc;
+    fed.predictive.plan_steering_feed_forward = true;
+    const RunResult a = run_scenario(sc), b = run_scenario(fed);
+    ASSERT_EQ(a.trace.size(), b.trace.size());
+    std::size_t on_first = 0;
+    for (std::size_t i = 0; i < a.trace.size() && a.trace[i].segment == 0; ++i, ++on_first)
+      ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+    EXPECT_GT(on_first, 100u);
+  }
 }
 
 TEST(ArticulationPlan, TheSteeringFeedForwardNeedsTheControlPointAtTheAxle) {

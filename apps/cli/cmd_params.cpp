@@ -80,12 +80,15 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     // Beyond reach, the plan is made when the controller is built (docs/controller.md).
     const hitchpilot::Path path(sc.path);
     hitchpilot::PredictiveTrailerController c(g, path, p);
+    bool planned = false;
     for (std::size_t i = 0; i < path.segment_count(); ++i) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
       if (a && a->planned()) print_plan("articulation plan", i, "         beyond reach", *a, sc.speed_mps);
+      planned = planned || (a && a->planned());
     }
-    if (r.plan_steering_feed_forward)
-      std::printf("  articulation_plan_feed_forward        the plans beyond reach (rate-bounded) steer as feed-forward\n");
+    if (r.plan_steering_feed_forward && planned)
+      std::printf("  articulation_plan_feed_forward        on: those plans are rate-bounded and their steering is fed\n"
+                  "                                        forward (not on a segment a start plan serves)\n");
     // The join from the scenario's start is planned when the controller is reset.
     Measurement start;
     start.state = initial_state(sc);

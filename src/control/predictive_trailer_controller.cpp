@@ -149,8 +149,13 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
     }
     if (p_.plan_steering_feed_forward) {
       plan_steer_defect_rad_.reserve(anticipation_.size());
-      for (std::size_t i = 0; i < anticipation_.size(); ++i)
-        plan_steer_defect_rad_.push_back(plan_steer_defect(anticipation_[i], tracked.segment(i)));
+      for (std::size_t i = 0; i < anticipation_.size(); ++i) {
+        // A retry leg that repeats a segment reuses its profile, and so its table.
+        std::size_t same = 0;
+        while (same < i && !(tracked.segment(same).spec() == tracked.segment(i).spec())) ++same;
+        plan_steer_defect_rad_.push_back(same < i ? plan_steer_defect_rad_[same]
+                                                  : plan_steer_defect(anticipation_[i], tracked.segment(i)));
+      }
     }
   }
 }
@@ -167,6 +172,9 @@ std::vector<double> PredictiveTrailerController::plan_steer_defect(const Anticip
     // The vehicle on the plan at s: its trailer axle at the planned offset
     // (left of travel) and heading error, at the planned articulation and
     // steering, predicted as steer() predicts in the segment's gear.
+    // Segment plans start at s = 0 (a start plan, whose tables may begin
+    // behind the segment, gets no feed-forward); the clamp keeps the last
+    // sample's rounding on the segment.
     const double s_m =
         std::clamp(plan.origin_m() + static_cast<double>(i) * plan.step_m(), 0.0, segment.length_m());
     const Projection on = segment.at(s_m);
@@ -179,6 +187,9 @@ std::vector<double> PredictiveTrailerController::plan_steer_defect(const Anticip
     const PredictiveResult r = predictive_.evaluate(x, segment, on.cursor, travel_sign,
                                                     travel_sign * p_.tracking.speed.cruise_mps, h, &plan);
     defect[i] = steer_plan - r.steer_rad;
+    // The step must never pass a NaN on: a sample the evaluation cannot
+    // make sense of adds nothing.
+    if (!std::isfinite(defect[i])) defect[i] = 0.0;
   }
   return defect;
 }

@@ -89,16 +89,18 @@ struct PredictiveParams {
   /// the plan's steering less what Algorithm 1 itself gives on the plan, so
   /// that a vehicle on the plan gets exactly the plan's steering (a
   /// feed-forward; the feedback is unchanged). The plan is then bounded by
-  /// the steering rate, whatever plan_steer_rate_limit says. Needs the
-  /// control point at the trailer axle (the plan is the axle's motion), and
-  /// is not applied to the plan from the start. Off by default: on the
-  /// docking path it tracks closer on clean measurements but worse under
-  /// sensor noise and delays (docs/controller.md, "Steering along the plan").
+  /// the steering rate: resolved() sets plan_steer_rate_limit. Needs the
+  /// control point at the trailer axle (the plan is the axle's motion). Not
+  /// applied on the segment a start plan serves (reset() made one): there
+  /// the join is followed. Off by default: on the docking path it tracks
+  /// closer on clean measurements but worse with delays and on two of three
+  /// noise seeds (docs/controller.md, "Steering along the plan").
   bool plan_steering_feed_forward = false;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
-  /// speed. Throws std::invalid_argument naming the field when a given value
+  /// speed, and plan_steer_rate_limit set when plan_steering_feed_forward
+  /// is. Throws std::invalid_argument naming the field when a given value
   /// is out of range.
   PredictiveParams resolved(const VehicleGeometry& g) const;
 };
