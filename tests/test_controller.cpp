@@ -281,6 +281,11 @@ TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
     sc.path = {spec};
     sc.start.pose = {3.0 * u(rng), 3.0 * u(rng), 0.5 * u(rng)};
     sc.start.articulation_rad = 0.4 * u(rng);
+    // The paper's controller plans with IPOPT, when it is built (most of
+    // these paths are beyond reach) and at reset() (the join from such a
+    // start), which made this test the suite's slowest by far (12 s in
+    // Release, 183 s under the sanitizers); one trial in four keeps both.
+    sc.predictive.plan_beyond_reach = trial % 4 == 0;
     for (const std::string& name : controller_names()) {
       if (name == "nmpc") continue;  // solver-based: covered by its own tests
       auto c = make_controller(sc, *path, name);
