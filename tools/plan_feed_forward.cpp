@@ -1,6 +1,7 @@
 // The docking scenario with the plan's steering fed forward
-// (articulation_plan_feed_forward) against the default and the NMPC, clean
-// at three speeds on two plants, then with sensor noise and delays.
+// (articulation_plan_feed_forward), and with a lower measurement filter
+// gain, against the default and the NMPC: clean at three speeds on two
+// plants, then with sensor noise and delays.
 // Prints markdown tables; scripts/plan_feed_forward.sh writes them to
 // docs/plan-feed-forward.md.
 
@@ -27,12 +28,14 @@ struct Variant {
   const char* name;
   const char* controller;
   bool feed_forward;
+  double filter_gain;  ///< 0: the default
 };
 
 const std::vector<Variant> kVariants = {
-    {"lombard2026 (default)", "lombard2026", false},
-    {"lombard2026, plan steering fed forward", "lombard2026", true},
-    {"nmpc", "nmpc", false},
+    {"lombard2026 (default)", "lombard2026", false, 0.0},
+    {"lombard2026, plan steering fed forward", "lombard2026", true, 0.0},
+    {"lombard2026, measurement_filter_gain 0.05", "lombard2026", false, 0.05},
+    {"nmpc", "nmpc", false, 0.0},
 };
 
 void row(const std::string& label, const Scenario& base) {
@@ -40,6 +43,7 @@ void row(const std::string& label, const Scenario& base) {
   for (const Variant& v : kVariants) {
     Scenario sc = base;
     sc.predictive.plan_steering_feed_forward = v.feed_forward;
+    if (v.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = v.filter_gain;
     std::printf(" %s |", cell(run_scenario(sc, v.controller).summary).c_str());
   }
   std::printf("\n");
