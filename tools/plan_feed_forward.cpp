@@ -36,6 +36,8 @@ const std::vector<Variant> kVariants = {
     {"lombard2026, plan steering fed forward", "lombard2026", true, 0.0},
     {"lombard2026, measurement_filter_gain 0.05", "lombard2026", false, 0.05},
     {"nmpc", "nmpc", false, 0.0},
+    // The NMPC steers from the same measurement filter.
+    {"nmpc, measurement_filter_gain 0.05", "nmpc", false, 0.05},
 };
 
 void row(const std::string& label, const Scenario& base) {
