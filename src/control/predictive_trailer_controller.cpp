@@ -134,28 +134,23 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
     // Indexed like the progress steer() receives: the tracked path, retry legs included.
     const Path& tracked = tracked_path();
     anticipation_.reserve(tracked.segment_count());
+    if (p_.plan_steering_feed_forward) plan_steer_defect_rad_.reserve(tracked.segment_count());
     for (std::size_t i = 0; i < tracked.segment_count(); ++i) {
       // A retry's approach leg repeats the final segment when the retry
-      // distance covers all of it: reuse that profile, plan included.
+      // distance covers all of it: reuse that profile, plan and feed-forward
+      // table included.
       std::size_t same = 0;
       while (same < i && !(tracked.segment(same).spec() == tracked.segment(i).spec())) ++same;
       if (same < i) {
         anticipation_.push_back(anticipation_[same]);
+        if (p_.plan_steering_feed_forward) plan_steer_defect_rad_.push_back(plan_steer_defect_rad_[same]);
         continue;
       }
       anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
                                  p_.hitch_transient, p_.plan_beyond_reach,
                                  p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0);
-    }
-    if (p_.plan_steering_feed_forward) {
-      plan_steer_defect_rad_.reserve(anticipation_.size());
-      for (std::size_t i = 0; i < anticipation_.size(); ++i) {
-        // A retry leg that repeats a segment reuses its profile, and so its table.
-        std::size_t same = 0;
-        while (same < i && !(tracked.segment(same).spec() == tracked.segment(i).spec())) ++same;
-        plan_steer_defect_rad_.push_back(same < i ? plan_steer_defect_rad_[same]
-                                                  : plan_steer_defect(anticipation_[i], tracked.segment(i)));
-      }
+      if (p_.plan_steering_feed_forward)
+        plan_steer_defect_rad_.push_back(plan_steer_defect(anticipation_.back(), tracked.segment(i)));
     }
   }
 }
@@ -237,10 +232,10 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   const PredictedState x{m.state, m.steer_rad};
   // The progress never returns to the segment a run starts on (retry legs
   // have their own indices), so this is the start plan's first and only pass.
+  const std::size_t segment = progress.segment_index();
+  const bool on_start_plan = start_plan_ && segment == start_segment_;
   const AnticipatedCurvature* ahead =
-      start_plan_ && progress.segment_index() == start_segment_
-          ? &*start_plan_
-          : (anticipation_.empty() ? nullptr : &anticipation_[progress.segment_index()]);
+      on_start_plan ? &*start_plan_ : (anticipation_.empty() ? nullptr : &anticipation_[segment]);
 
   SteeringDecision d;
   if (seg.direction() == Direction::kBackward) {
@@ -269,9 +264,8 @@ TrackingController::SteeringDecision PredictiveTrailerController::steer(const Me
   d.steer_rad = r.steer_rad;
   // The plan's steering feed-forward, in the plan's gear only (a correction
   // maneuver or a braking in the other gear is not on the plan).
-  const std::size_t segment = progress.segment_index();
-  if (!correcting_ && sign == travel_sign && segment < plan_steer_defect_rad_.size() &&
-      !(start_plan_ && segment == start_segment_) && !plan_steer_defect_rad_[segment].empty()) {
+  if (!correcting_ && sign == travel_sign && !on_start_plan && segment < plan_steer_defect_rad_.size() &&
+      !plan_steer_defect_rad_[segment].empty()) {
     const AnticipatedCurvature& plan = anticipation_[segment];
     const double defect = interpolate_uniform(plan_steer_defect_rad_[segment], plan.step_m(),
                                               progress.projection().s_m - plan.origin_m());
