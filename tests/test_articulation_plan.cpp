@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -428,6 +429,7 @@ TEST(ArticulationPlan, TheSteeringFeedForwardHoldsTheRunToItsPlan) {
   Scenario fed = docking();
   fed.predictive.plan_steering_feed_forward = true;
   Scenario alone = docking();
+  alone.predictive.plan_steering_feed_forward = false;
   alone.predictive.plan_steer_rate_limit = true;
   const Path path(fed.path);
   const auto c_fed = make_controller(fed, path);
@@ -435,7 +437,11 @@ TEST(ArticulationPlan, TheSteeringFeedForwardHoldsTheRunToItsPlan) {
   const AnticipatedCurvature& plan = plan_of(*c_fed);
   // The same rate-bounded plan for both runs.
   ASSERT_EQ(plan.plan_summary().offset_rms_m, plan_of(*c_alone).plan_summary().offset_rms_m);
-  EXPECT_LE(plan.plan_summary().max_steer_change_per_m, fed.vehicle.max_steer_rate_radps / fed.speed_mps * 1.001);
+  // Bounded by its share of the actuator's rate, and using it: the
+  // unbounded plan asks 2.5 times the full rate.
+  const double share = fed.predictive.plan_steer_rate_share;
+  EXPECT_LE(plan.plan_summary().max_steer_change_per_m, share * fed.vehicle.max_steer_rate_radps / fed.speed_mps * 1.001);
+  EXPECT_GT(plan.plan_summary().max_steer_change_per_m, 0.9 * share * fed.vehicle.max_steer_rate_radps / fed.speed_mps);
   const RunResult r_fed = run_scenario(fed), r_alone = run_scenario(alone);
   const PlanTracking a = tracking_of_plan(fed, path, plan, r_fed), b = tracking_of_plan(alone, path, plan, r_alone);
   std::printf("docking against its rate-bounded plan: offset from the plan rms %.1f / max %.1f mm with the steering "
@@ -464,6 +470,7 @@ TEST(ArticulationPlan, AVehicleOnThePlanIsGivenThePlansSteering) {
     Scenario fed = base;
     fed.predictive.plan_steering_feed_forward = true;
     Scenario alone = base;
+    alone.predictive.plan_steering_feed_forward = false;
     alone.predictive.plan_steer_rate_limit = true;  // the same plan
     const Path path(base.path);
     const PathSegment& seg = path.segment(0);
@@ -511,7 +518,8 @@ TEST(ArticulationPlan, TheSteeringFeedForwardLeavesJoinsAlone) {
   // the start serves, so no feed-forward there either.
   for (const char* name : {"line-backward", "cusps-farm-trailer"}) {
     SCOPED_TRACE(name);
-    const Scenario sc = shipped(name);
+    Scenario sc = shipped(name);
+    sc.predictive.plan_steering_feed_forward = false;
     Scenario fed = sc;
     fed.predictive.plan_steering_feed_forward = true;
     const RunResult a = run_scenario(sc), b = run_scenario(fed);
@@ -520,6 +528,56 @@ TEST(ArticulationPlan, TheSteeringFeedForwardLeavesJoinsAlone) {
     for (std::size_t i = 0; i < a.trace.size() && a.trace[i].segment == 0; ++i, ++on_first)
       ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
     EXPECT_GT(on_first, 100u);
+  }
+}
+
+TEST(ArticulationPlan, TheRateLeftToTheFeedbackAbsorbsSensorNoise) {
+  // Docking under 2 cm / 0.5 deg of sensor noise: fed forward along a plan
+  // that uses the actuator's whole rate, a trailer the noise has put behind
+  // the plan at the turn's entry cannot catch up; with half of the rate left
+  // to the feedback it can. Three seeds, each run closer with the share.
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(seed);
+    Scenario half = docking();
+    half.measurement.position_noise_m = 0.02;
+    half.measurement.heading_noise_rad = 0.0087;
+    half.measurement.articulation_noise_rad = 0.0087;
+    half.measurement.seed = seed;
+    ASSERT_EQ(half.predictive.plan_steer_rate_share, 0.5);  // the default
+    Scenario full = half;
+    full.predictive.plan_steer_rate_share = 1.0;
+    const RunResult a = run_scenario(half), b = run_scenario(full);
+    std::printf("docking, noise seed %d: lateral rms %.1f mm with half the steering rate left to the feedback, "
+                "%.1f mm with the plan at the full rate\n",
+                static_cast<int>(seed), 1000.0 * a.summary.lateral_error.rms, 1000.0 * b.summary.lateral_error.rms);
+    EXPECT_TRUE(a.summary.reached_end);
+    EXPECT_EQ(a.summary.corrections, 0);
+    EXPECT_LT(a.summary.lateral_error.rms, b.summary.lateral_error.rms);
+    EXPECT_LT(a.summary.lateral_error.rms, 0.02);
+  }
+}
+
+TEST(ArticulationPlan, TheSteeringFeedForwardIsTheDefaultAtTheAxleOnly) {
+  // Empty, it resolves on for a control point at the trailer axle and off
+  // elsewhere (the plan is the axle's motion), so an off-axle scenario builds.
+  const Scenario at_axle = docking(), off_axle = shipped("docking-trailer-rear");
+  ASSERT_FALSE(at_axle.predictive.plan_steering_feed_forward.has_value());
+  ASSERT_FALSE(off_axle.predictive.plan_steering_feed_forward.has_value());
+  EXPECT_TRUE(*at_axle.predictive.resolved(at_axle.vehicle).plan_steering_feed_forward);
+  EXPECT_TRUE(at_axle.predictive.resolved(at_axle.vehicle).plan_steer_rate_limit);
+  EXPECT_FALSE(*off_axle.predictive.resolved(off_axle.vehicle).plan_steering_feed_forward);
+  EXPECT_FALSE(off_axle.predictive.resolved(off_axle.vehicle).plan_steer_rate_limit);
+  const Path path(off_axle.path);
+  EXPECT_NO_THROW((void)make_controller(off_axle, path));
+  for (double bad : {0.0, -0.5, 1.5, std::nan("")}) {
+    Scenario sc = at_axle;
+    sc.predictive.plan_steer_rate_share = bad;
+    try {
+      (void)sc.predictive.resolved(sc.vehicle);
+      FAIL() << "accepted a rate share of " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("articulation_plan_rate_share"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -495,6 +495,37 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
   }
 }
 
+TEST(EndOfPath, AWheelSpeedJitteringAroundZeroStillEndsTheRun) {
+  // A stopped vehicle's speed signal is rarely exactly zero: MuJoCo's
+  // contacts creep at about +-1.2 mm/s, a wheel-speed sensor dithers. The
+  // end must still be judged, at the same place as with a clean signal.
+  Scenario sc;
+  sc.name = "jittery-stop";
+  sc.path = {{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}}}};
+  const Path path(sc.path);
+  const double stop_mps = TrackingParams{}.stopped_speed_mps;
+  auto run = [&](double jitter_mps) {
+    PredictiveTrailerController c(sc.vehicle, path, PredictiveParams{});
+    KinematicPlant plant(sc.vehicle, {});
+    plant.reset(initial_state(sc), 0.0, 0.0);
+    c.reset({0.0, plant.state(), 0.0, 0.0});
+    for (int k = 0; k < 3000; ++k) {
+      // Crosses the stop threshold both ways every few samples.
+      const double jitter = jitter_mps * std::sin(2.0 * kPi * k / 7.0);
+      const Command cmd = c.step({k * 0.02, plant.state(), plant.speed_mps() + jitter, plant.steer_rad()});
+      if (cmd.status == ControlStatus::kFinished) return std::optional<VehicleState>(plant.state());
+      EXPECT_EQ(cmd.status, ControlStatus::kOk) << k;
+      plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+    }
+    return std::optional<VehicleState>();
+  };
+  const auto clean = run(0.0), jittery = run(1.2 * stop_mps);
+  ASSERT_TRUE(clean.has_value());
+  ASSERT_TRUE(jittery.has_value()) << "the settle window restarted on every jitter above the stop threshold";
+  EXPECT_NEAR(jittery->x_m, clean->x_m, 0.005);
+  EXPECT_NEAR(jittery->y_m, clean->y_m, 0.005);
+}
+
 // --- end retries (TrackingParams::end_retries)
 
 namespace {

@@ -399,3 +399,20 @@ TEST(MujocoPlant, DepartsFromTheKinematicModelAtSpeedWithLargeSteering) {
   EXPECT_GT(gap.trailer_m, 0.5);
 }
 
+
+TEST(MujocoPlant, ContactCreepAtTheStopDoesNotHoldOffTheEnd) {
+  // Stopped, the tridem semi-trailer's speed reading creeps at about
+  // +-1.2 mm/s on MuJoCo's soft contacts, above the 1 mm/s stop threshold:
+  // the run stood 2 mm from the end until its duration ran out before the
+  // settle window kept to a wider band once started.
+  Scenario sc = io::load_scenario_file(scenario_path("semi-trailer-dock"));
+  sc.plant = "mujoco";
+  sc.dynamic.preset = "semi-trailer";
+  sc.dynamic.trailer_axles = 3;
+  sc.dynamic.axle_spread_m = 1.31;
+  sc.dynamic.payload_mass_kg = 0.0;
+  const RunSummary s = run_scenario(sc).summary;
+  EXPECT_TRUE(s.reached_end) << s.end_reason;
+  EXPECT_LE(s.end_distance_m, 0.05);
+  EXPECT_LT(s.sim_time_s, 150.0);
+}

@@ -206,14 +206,21 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
 }
 
 TEST(ScenarioIo, ThePlanSteeringFeedForwardMapsOntoTheScenario) {
-  // Off by default; given, it also bounds the plan by the steering rate.
-  EXPECT_FALSE(parse(minimal()).predictive.plan_steering_feed_forward);
-  json j = minimal();
-  j["controller"] = {{"articulation_plan_feed_forward", true}};
-  const hitchpilot::Scenario sc = parse(j);
-  EXPECT_TRUE(sc.predictive.plan_steering_feed_forward);
-  EXPECT_FALSE(sc.predictive.plan_steer_rate_limit);
-  EXPECT_TRUE(sc.predictive.resolved(sc.vehicle).plan_steer_rate_limit);
+  // Empty by default (resolved by the control point); given, either way.
+  const hitchpilot::Scenario none = parse(minimal());
+  EXPECT_FALSE(none.predictive.plan_steering_feed_forward.has_value());
+  EXPECT_DOUBLE_EQ(none.predictive.plan_steer_rate_share, 0.5);
+  for (bool on : {true, false}) {
+    json j = minimal();
+    j["controller"] = {{"articulation_plan_feed_forward", on}, {"articulation_plan_rate_share", 0.75}};
+    const hitchpilot::Scenario sc = parse(j);
+    ASSERT_TRUE(sc.predictive.plan_steering_feed_forward.has_value());
+    EXPECT_EQ(*sc.predictive.plan_steering_feed_forward, on);
+    EXPECT_DOUBLE_EQ(sc.predictive.plan_steer_rate_share, 0.75);
+    EXPECT_FALSE(sc.predictive.plan_steer_rate_limit);
+    // Fed forward, the plan is bounded by the steering rate.
+    EXPECT_EQ(sc.predictive.resolved(sc.vehicle).plan_steer_rate_limit, on);
+  }
 }
 
 TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
@@ -546,6 +553,12 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.feed_forward_lead"},
       {"plan_feed_forward_not_bool", [](json& j) { j["controller"] = {{"articulation_plan_feed_forward", 1}}; },
        "controller.articulation_plan_feed_forward"},
+      {"plan_rate_share_zero", [](json& j) { j["controller"] = {{"articulation_plan_rate_share", 0.0}}; },
+       "controller.articulation_plan_rate_share"},
+      {"plan_rate_share_above_one", [](json& j) { j["controller"] = {{"articulation_plan_rate_share", 1.5}}; },
+       "controller.articulation_plan_rate_share"},
+      {"plan_rate_share_not_number", [](json& j) { j["controller"] = {{"articulation_plan_rate_share", "half"}}; },
+       "controller.articulation_plan_rate_share"},
       {"plan_feed_forward_off_axle",
        [](json& j) {
          j["controller"] = {{"articulation_plan_feed_forward", true}};

@@ -38,7 +38,11 @@ int main(int argc, char** argv) {
          s.predictive.anticipation = 0.0;
          s.predictive.hitch_transient = false;
        }},
+      {"no plan steering feed-forward", [](Scenario& s) { s.predictive.plan_steering_feed_forward = false; }},
+      {"plan at the full steering rate", [](Scenario& s) { s.predictive.plan_steer_rate_share = 1.0; }},
       {"no measurement filter", [](Scenario& s) { s.predictive.tracking.measurement_filter_gain = 1.0; }},
+      {"filter gain 0.15 (before 2026-12-18)",
+       [](Scenario& s) { s.predictive.tracking.measurement_filter_gain = 0.15; }},
       {"no end retries", [](Scenario& s) { s.predictive.tracking.end_retries = 0; }},
       {"paper's gap (absolute)", [](Scenario& s) { s.predictive.correction_trigger = CorrectionTrigger::kAbsolute; }},
       {"no approach angle (Samson)", [](Scenario& s) { s.predictive.approach_angle_rad = 0.0; }},

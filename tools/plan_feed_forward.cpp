@@ -1,11 +1,14 @@
-// The docking scenario with the plan's steering fed forward
-// (articulation_plan_feed_forward), and with a lower measurement filter
-// gain, against the default and the NMPC: clean at three speeds on two
-// plants, then with sensor noise and delays.
+// The docking scenario with the defaults (the plan's steering fed forward,
+// half the steering rate left to the feedback, measurement filter gain
+// 0.05), with one of those changed, and the NMPC at both filter gains:
+// clean at three speeds on two plants, then with sensor noise and delays,
+// then the plan's share of the steering rate over the same cases.
 // Prints markdown tables; scripts/plan_feed_forward.sh writes them to
 // docs/plan-feed-forward.md.
 
+#include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,24 +30,27 @@ std::string cell(const RunSummary& s) {
 struct Variant {
   const char* name;
   const char* controller;
-  bool feed_forward;
-  double filter_gain;  ///< 0: the default
+  std::optional<bool> feed_forward;  ///< empty: the default
+  double rate_share;                 ///< 0: the default
+  double filter_gain;                ///< 0: the default
 };
 
 const std::vector<Variant> kVariants = {
-    {"lombard2026 (default)", "lombard2026", false, 0.0},
-    {"lombard2026, plan steering fed forward", "lombard2026", true, 0.0},
-    {"lombard2026, measurement_filter_gain 0.05", "lombard2026", false, 0.05},
-    {"nmpc", "nmpc", false, 0.0},
+    {"lombard2026 (defaults)", "lombard2026", std::nullopt, 0.0, 0.0},
+    {"lombard2026, plan at the full steering rate", "lombard2026", std::nullopt, 1.0, 0.0},
+    {"lombard2026, no feed-forward", "lombard2026", false, 0.0, 0.0},
+    {"lombard2026, no feed-forward, gain 0.15", "lombard2026", false, 0.0, 0.15},
+    {"nmpc", "nmpc", std::nullopt, 0.0, 0.0},
     // The NMPC steers from the same measurement filter.
-    {"nmpc, measurement_filter_gain 0.05", "nmpc", false, 0.05},
+    {"nmpc, gain 0.15", "nmpc", std::nullopt, 0.0, 0.15},
 };
 
 void row(const std::string& label, const Scenario& base) {
   std::printf("| %s |", label.c_str());
   for (const Variant& v : kVariants) {
     Scenario sc = base;
-    sc.predictive.plan_steering_feed_forward = v.feed_forward;
+    if (v.feed_forward) sc.predictive.plan_steering_feed_forward = *v.feed_forward;
+    if (v.rate_share > 0.0) sc.predictive.plan_steer_rate_share = v.rate_share;
     if (v.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = v.filter_gain;
     std::printf(" %s |", cell(run_scenario(sc, v.controller).summary).c_str());
   }
@@ -107,6 +113,43 @@ int main(int argc, char** argv) {
     sc.measurement = both;
     sc.measurement.seed = seed;
     row("noise and delays; seed " + std::to_string(seed), sc);
+  }
+
+  // The share of the steering rate the plan may use, over the same cases:
+  // the table docs/controller.md chose the default from.
+  std::printf("\n### The plan's share of the steering rate (lombard2026, lateral rms in mm)\n\n");
+  std::printf("| rate share | clean | delays | noise, seeds 1 / 2 / 3 | noise and delays, seeds 1 / 2 / 3 |"
+              " 2 m/s clean, kinematic / dynamic |\n|---|---|---|---|---|---|\n");
+  for (double share : {1.0, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3}) {
+    const auto rms_mm = [share](Scenario sc) {
+      sc.predictive.plan_steer_rate_share = share;
+      const RunSummary s = run_scenario(sc, "lombard2026").summary;
+      char buf[48];
+      std::snprintf(buf, sizeof buf, "%.1f%s%s", 1000.0 * s.lateral_error.rms,
+                    s.corrections > 0 ? (" (" + std::to_string(s.corrections) + " corr.)").c_str() : "",
+                    s.reached_end ? "" : " (no end)");
+      return std::string(buf);
+    };
+    std::string noisy, noisy_delayed;
+    for (std::uint64_t seed : {1, 2, 3}) {
+      Scenario sc = docking;
+      sc.measurement = noise;
+      sc.measurement.seed = seed;
+      noisy += (seed > 1 ? " / " : "") + rms_mm(sc);
+      sc.measurement = both;
+      sc.measurement.seed = seed;
+      noisy_delayed += (seed > 1 ? " / " : "") + rms_mm(sc);
+    }
+    Scenario delayed = docking;
+    delayed.measurement = delays;
+    Scenario fast = docking;
+    fast.speed_mps = 2.0;
+    fast.duration_s = 300.0;
+    Scenario fast_dynamic = fast;
+    fast_dynamic.plant = "dynamic";
+    std::printf("| %.1f%s | %s | %s | %s | %s | %s / %s |\n", share, share == PredictiveParams{}.plan_steer_rate_share ? " (default)" : "",
+                rms_mm(docking).c_str(), rms_mm(delayed).c_str(), noisy.c_str(), noisy_delayed.c_str(),
+                rms_mm(fast).c_str(), rms_mm(fast_dynamic).c_str());
   }
   return 0;
 }

@@ -86,9 +86,10 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
       if (a && a->planned()) print_plan("articulation plan", i, "         beyond reach", *a, sc.speed_mps);
       planned = planned || (a && a->planned());
     }
-    if (r.plan_steering_feed_forward && planned)
-      std::printf("  articulation_plan_feed_forward        on: those plans are rate-bounded and their steering is fed\n"
-                  "                                        forward (not on a segment a start plan serves)\n");
+    if (*r.plan_steering_feed_forward && planned)
+      std::printf("  articulation_plan_feed_forward        on: those plans use %.0f %% of the steering rate and their\n"
+                  "                                        steering is fed forward (not on a segment a start plan serves)\n",
+                  100.0 * r.plan_steer_rate_share);
     // The join from the scenario's start is planned when the controller is reset.
     Measurement start;
     start.state = initial_state(sc);

@@ -57,7 +57,8 @@ ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const Pr
   const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
   const double raw = std::atan(kappa * L1);
   const double steer = clamp_abs(raw, g_.max_steer_rad);
-  return {steer, steer == raw ? kappa : std::tan(steer) / L1};
+  if (steer == raw) return {steer, kappa};
+  return {steer, steer > 0.0 ? max_curvature_per_m_ : -max_curvature_per_m_};
 }
 
 double CandidateSearchMinimiser::solve(const PredictionModel& model, const PredictedState& x,

@@ -102,11 +102,15 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
           "must be \"closed-form\" or \"candidate-search\"");
   require(std::isfinite(r.tracking.speed.cruise_mps) && r.tracking.speed.cruise_mps > 0.0, "speed",
           "must be > 0");
-  require(!r.plan_steering_feed_forward || r.tracking.control_offset_m == 0.0, "articulation_plan_feed_forward",
+  require(!r.plan_steering_feed_forward.value_or(false) || r.tracking.control_offset_m == 0.0,
+          "articulation_plan_feed_forward",
           "needs the control point at the trailer axle (control_point 0): the plan is the axle's motion");
+  if (!r.plan_steering_feed_forward) r.plan_steering_feed_forward = r.tracking.control_offset_m == 0.0;
+  require(std::isfinite(r.plan_steer_rate_share) && r.plan_steer_rate_share > 0.0 && r.plan_steer_rate_share <= 1.0,
+          "articulation_plan_rate_share", "must be in (0, 1]");
   // The feed-forward hands the plan's steering to the actuator: it must be
   // one the actuator can drive (unbounded, it was worse: docs/controller.md).
-  if (r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
+  if (*r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
   return r;
 }
 
@@ -134,7 +138,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
     // Indexed like the progress steer() receives: the tracked path, retry legs included.
     const Path& tracked = tracked_path();
     anticipation_.reserve(tracked.segment_count());
-    if (p_.plan_steering_feed_forward) plan_steer_defect_rad_.reserve(tracked.segment_count());
+    if (*p_.plan_steering_feed_forward) plan_steer_defect_rad_.reserve(tracked.segment_count());
     for (std::size_t i = 0; i < tracked.segment_count(); ++i) {
       // A retry's approach leg repeats the final segment when the retry
       // distance covers all of it: reuse that profile, plan and feed-forward
@@ -143,13 +147,14 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
       while (same < i && !(tracked.segment(same).spec() == tracked.segment(i).spec())) ++same;
       if (same < i) {
         anticipation_.push_back(anticipation_[same]);
-        if (p_.plan_steering_feed_forward) plan_steer_defect_rad_.push_back(plan_steer_defect_rad_[same]);
+        if (*p_.plan_steering_feed_forward) plan_steer_defect_rad_.push_back(plan_steer_defect_rad_[same]);
         continue;
       }
       anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
                                  p_.hitch_transient, p_.plan_beyond_reach,
-                                 p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0);
-      if (p_.plan_steering_feed_forward)
+                                 p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0, nullptr,
+                                 p_.plan_steer_rate_share);
+      if (*p_.plan_steering_feed_forward)
         plan_steer_defect_rad_.push_back(plan_steer_defect(anticipation_.back(), tracked.segment(i)));
     }
   }

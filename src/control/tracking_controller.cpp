@@ -69,6 +69,11 @@ constexpr std::size_t kNoSegment = static_cast<std::size_t>(-1);
 constexpr double kEndConfidence = 3.0;
 // How long, in settle times, the window may grow while undecided.
 constexpr double kMaxSettleWindows = 4.0;
+// Once the settle window has started, only a speed this many times the stop
+// threshold ends it: a wheel-speed signal that jitters around zero (MuJoCo's
+// contact creep: +-1.2 mm/s on a stopped semi-trailer) would otherwise
+// restart the window every few samples and the end would never be judged.
+constexpr double kSettleExitSpeedFactor = 10.0;
 
 // The given path, and when retries are enabled its final segment driven back
 // (pull-away) and forth (new approach): exact copies of the same curve.
@@ -98,6 +103,7 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       progress_(path_),
       filter_(g, params.measurement_filter_gain),
       final_index_(path.segment_count() - 1),
+      max_articulation_rad_(g.max_articulation()),
       pull_away_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 1 : kNoSegment),
       approach_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 2 : kNoSegment) {
   pull_away_m_ = retry_pull_away_m(g, params, path.segment(final_index_).length_m());
@@ -142,7 +148,7 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   if (finished_) return safe_stop(ControlStatus::kFinished, raw);
   // On the measurement itself, not the estimate: a sensor that reports the
   // rig folding must stop it at once, not after the filter believes it.
-  if (std::abs(raw.state.articulation_rad) > g_.max_articulation())
+  if (std::abs(raw.state.articulation_rad) > max_articulation_rad_)
     return safe_stop(ControlStatus::kArticulationUnsafe, raw);
   const Measurement m = filter_.update(raw);
   const VehicleState& s = m.state;
@@ -156,7 +162,8 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   if (std::abs(p.lateral_error_m) > params_.lost_path_m || std::abs(p.cursor.beyond_m) > params_.lost_path_m)
     return safe_stop(ControlStatus::kLostPath, m);
 
-  const bool standing = std::abs(m.speed_mps) < params_.stopped_speed_mps;
+  const bool standing = std::abs(m.speed_mps) <
+                        (settling_ ? kSettleExitSpeedFactor : 1.0) * params_.stopped_speed_mps;
   const double remaining = progress_.remaining_m();
   if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
   if (!standing) settling_ = false;

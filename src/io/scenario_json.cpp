@@ -561,7 +561,7 @@ class ScenarioParser {
                           "correction_speed_fraction", "lookahead", "stanley_gain", "stanley_trailer_gain",
                           "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "articulation_plan_rate_limit",
                           "articulation_plan_from_start", "feed_forward_lead",
-                          "articulation_plan_feed_forward",
+                          "articulation_plan_feed_forward", "articulation_plan_rate_share",
                           "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
                           "retry_distance", "measurement_filter_gain", "nmpc"});
@@ -591,6 +591,8 @@ class ScenarioParser {
       p.plan_beyond_reach = boolean(*v, "controller.articulation_plan");
     if (const json* v = r.optional("articulation_plan_rate_limit"))
       p.plan_steer_rate_limit = boolean(*v, "controller.articulation_plan_rate_limit");
+    if (const json* v = r.optional("articulation_plan_rate_share"))
+      p.plan_steer_rate_share = number(*v, "controller.articulation_plan_rate_share");
     if (const json* v = r.optional("articulation_plan_from_start"))
       p.plan_from_start = boolean(*v, "controller.articulation_plan_from_start");
     if (const json* v = r.optional("feed_forward_lead"))

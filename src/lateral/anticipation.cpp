@@ -74,9 +74,11 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
                                            double limit_rad, double rate_fraction, bool hitch_transient,
                                            bool plan_beyond_reach, double cruise_speed_mps,
-                                           const PlanStart* start) {
+                                           const PlanStart* start, double rate_share) {
   if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
     throw std::invalid_argument("anticipation: must be in [0, 1]");
+  if (!(rate_share > 0.0 && rate_share <= 1.0))
+    throw std::invalid_argument("articulation_plan_rate_share: must be in (0, 1]");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
   const double length = segment.length_m();
   // A start behind the segment (on the straight extension before it) is
@@ -153,7 +155,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   }
   // The actuator's rate at the cruise speed, per metre of the trailer's
   // travel (about the tractor's, to the trailer-speed factor cos phi + M k sin phi).
-  if (cruise_speed_mps > 0.0) ps.max_steer_change_per_m = g.max_steer_rate_radps / cruise_speed_mps;
+  if (cruise_speed_mps > 0.0) ps.max_steer_change_per_m = rate_share * g.max_steer_rate_radps / cruise_speed_mps;
   const ArticulationPlan plan = plan_articulation(g, path_curvature, step_m_, plan_step_m(g), ps);
   if (!plan.solved) return;
   double sum_sq = 0.0;

@@ -70,7 +70,7 @@ class SteeringMinimiser {
 /// first order in dt; the model is not called.
 class ClosedFormMinimiser final : public SteeringMinimiser {
  public:
-  explicit ClosedFormMinimiser(const VehicleGeometry& g) : g_(g) {}
+  explicit ClosedFormMinimiser(const VehicleGeometry& g) : g_(g), max_curvature_per_m_(g.max_curvature_per_m()) {}
   std::string_view name() const override { return "closed-form"; }
   double solve(const PredictionModel& model, const PredictedState& x, double phi_des_rad,
                double speed_mps, double dt_s) const override;
@@ -89,6 +89,9 @@ class ClosedFormMinimiser final : public SteeringMinimiser {
 
  private:
   VehicleGeometry g_;
+  /// tan(max_steer) / L1: a saturated solve (every step while the speed is
+  /// low) then needs no tan.
+  double max_curvature_per_m_;
 };
 
 /// The paper's search: evaluate `candidates` steering angles evenly spread over

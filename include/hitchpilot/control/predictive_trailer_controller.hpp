@@ -69,11 +69,19 @@ struct PredictiveParams {
   /// (lateral/articulation_plan.hpp) instead of the anticipation's profile
   /// alone. Needs anticipation > 0.
   bool plan_beyond_reach = true;
-  /// Bound the plan's steering rate by the actuator's at the cruise speed.
-  /// Off by default: the plan is a reference for the feedback, and the
-  /// bounded plan leaves the tracking's lag uncompensated; it tracked worse
-  /// on the docking path at 1 and 2 m/s on both plants (docs/controller.md).
+  /// Bound the plan's steering rate by plan_steer_rate_share of the
+  /// actuator's at the cruise speed. Without the feed-forward below the plan
+  /// is a reference for the feedback, and the bounded plan leaves the
+  /// tracking's lag uncompensated; it tracked worse on the docking path at
+  /// 1 and 2 m/s on both plants (docs/controller.md). The feed-forward sets it.
   bool plan_steer_rate_limit = false;
+  /// The share, in (0, 1], of the actuator's steering rate that a
+  /// rate-bounded plan of a segment beyond reach may use; the rest is left to
+  /// the feedback that holds the trailer to it. Followed with the full rate,
+  /// a trailer that a disturbance has put behind the plan cannot catch up
+  /// (docs/controller.md, "Steering along the plan"). The join from the
+  /// start is planned with the full rate, since it is not fed forward.
+  double plan_steer_rate_share = 0.5;
   /// When reset() finds the vehicle off the path (or off the plan), make the
   /// first segment's plan from the measured state, so that the trailer joins
   /// the path along a feasible optimal approach rather than by the lateral
@@ -92,15 +100,15 @@ struct PredictiveParams {
   /// the steering rate: resolved() sets plan_steer_rate_limit. Needs the
   /// control point at the trailer axle (the plan is the axle's motion). Not
   /// applied on the segment a start plan serves (reset() made one): there
-  /// the join is followed. Off by default: on the docking path it tracks
-  /// closer on clean measurements but worse with delays and on two of three
-  /// noise seeds (docs/controller.md, "Steering along the plan").
-  bool plan_steering_feed_forward = false;
+  /// the join is followed. Empty: on where the control point is at the
+  /// trailer axle, off elsewhere; true with an off-axle control point is
+  /// refused (docs/controller.md, "Steering along the plan").
+  std::optional<bool> plan_steering_feed_forward;
   TrackingParams tracking;
 
   /// The same parameters with every empty field filled from geometry and
   /// speed, and plan_steer_rate_limit set when plan_steering_feed_forward
-  /// is. Throws std::invalid_argument naming the field when a given value
+  /// is on. Throws std::invalid_argument naming the field when a given value
   /// is out of range.
   PredictiveParams resolved(const VehicleGeometry& g) const;
 };

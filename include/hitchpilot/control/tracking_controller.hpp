@@ -66,9 +66,9 @@ struct TrackingParams {
   std::optional<double> retry_distance_m;
   /// Share of each measurement the state estimate takes (MeasurementFilter);
   /// 1 uses the measurements as they come. In (0, 1]. The default averages a
-  /// noisy sensor over about 7 control periods; a model-explained motion
+  /// noisy sensor over about 20 control periods; a model-explained motion
   /// passes unchanged, so a clean sensor sees no difference (docs/controller.md).
-  double measurement_filter_gain = 0.15;
+  double measurement_filter_gain = 0.05;
 
   /// Empty when usable, else "field: reason" for the first bad field.
   std::string validate() const;
@@ -136,6 +136,10 @@ class TrackingController : public Controller {
   PathProgress progress_;
   MeasurementFilter filter_;
   std::size_t final_index_ = 0;    ///< the given path's last segment
+  /// g_.max_articulation(), kept: for a vehicle whose full steering cannot
+  /// hold 90 deg in reverse it is a 60-step bisection, which would cost more
+  /// than the rest of a control step.
+  double max_articulation_rad_ = 0.0;
   std::size_t pull_away_index_;    ///< the reversed final segment, or npos
   std::size_t approach_index_;     ///< the final segment again, or npos
   double pull_away_m_ = 0.0;       ///< length of the pull-away leg

@@ -86,8 +86,10 @@ class AnticipatedCurvature {
   /// plan_articulation() for the segment instead and keep its articulation
   /// and its planned offsets (articulation_plan.hpp); on a solver failure the
   /// rate passes' profile stays.
-  /// cruise_speed_mps > 0 bounds the plan's steering rate by the vehicle's
-  /// max_steer_rate at that speed; 0 plans without that bound.
+  /// cruise_speed_mps > 0 bounds the plan's steering rate by
+  /// rate_share * the vehicle's max_steer_rate at that speed (rate_share in
+  /// (0, 1]: the rest of the rate stays for the feedback); 0 plans without
+  /// that bound.
   /// start: plan from that state at its arc length, whether or not the
   /// segment is beyond reach (needs plan_beyond_reach and rate_fraction > 0);
   /// null: the plan, if any, starts on the path at s = 0. Before start->s_m
@@ -95,7 +97,8 @@ class AnticipatedCurvature {
   /// segment's length behind it is planned as if that far behind.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
                        double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false,
-                       double cruise_speed_mps = 0.0, const PlanStart* start = nullptr);
+                       double cruise_speed_mps = 0.0, const PlanStart* start = nullptr,
+                       double rate_share = 1.0);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
   /// True when the profile is a plan with offsets from the path.

@@ -1,0 +1,196 @@
+// Random 90 deg turns at and past the reach of random rigs, driven with the
+// plan's steering fed forward and without it: the paths the committed sweeps
+// never draw (their generator keeps every path within reach), where the
+// articulation plan (docs/controller.md, "Planning beyond reach") is what is
+// followed. Prints markdown tables; scripts/beyond_reach.sh writes them to
+// docs/beyond-reach.md.
+// Usage: beyond_reach RUNS SEED PLANT [SHARE...]
+//   with shares: the defaults with each articulation_plan_rate_share instead
+//   of the four variants below.
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hitchpilot/io/scenario_json.hpp"
+#include "hitchpilot/sim/simulation.hpp"
+
+using namespace hitchpilot;
+using nlohmann::json;
+
+namespace {
+
+struct Variant {
+  const char* name;
+  std::optional<bool> feed_forward;  ///< empty: the default
+  double rate_share;                 ///< 0: the default
+  double filter_gain;                ///< 0: the default
+};
+
+const std::vector<Variant> kDefaultVariants = {
+    {"defaults", std::nullopt, 0.0, 0.0},
+    {"plan at the full steering rate (`articulation_plan_rate_share` 1)", std::nullopt, 1.0, 0.0},
+    {"no feed-forward (`articulation_plan_feed_forward` false)", false, 0.0, 0.0},
+    {"no feed-forward, `measurement_filter_gain` 0.15 (the defaults before 2026-12-18)", false, 0.0, 0.15},
+};
+
+// One drawn case: the scenario file's text, so that the reader's checks
+// (the vehicle's validity, a curvature beyond what it can hold) apply as
+// they would to a user's file.
+struct Case {
+  json file;
+  bool noisy = false;
+  bool backward = false;
+};
+
+Case draw(std::mt19937_64& rng, int index, const std::string& plant) {
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  // The kinematic-1000 sweep's vehicle ranges (docs/sweep.md).
+  const double L1 = uniform(2.5, 6.0), L2 = uniform(3.0, 14.0);
+  double M = uniform(-1.0, 1.2);
+  if (std::abs(M) > 0.9 * L2) M *= 0.5;
+  const double max_steer = uniform(0.45, 0.7), rate = uniform(0.5, 0.8);
+  Case c;
+  c.backward = uniform(0.0, 1.0) < 0.75;
+  // A quarter circle of radius 0.8 to 1.5 trailer wheelbases between two
+  // straights: from well beyond reach to about at it, for most rigs.
+  const double R = L2 * uniform(0.8, 1.5), A = L2 * uniform(1.5, 3.0), B = L2 * uniform(2.0, 3.0);
+  const double speed = uniform(0.5, 2.0);
+  c.noisy = uniform(0.0, 1.0) < 0.6;
+  json measurement;
+  if (c.noisy) {
+    const double delays[] = {0.0, 0.04, 0.1};
+    measurement = {{"position_noise", uniform(0.0, 0.02)},
+                   {"heading_noise", uniform(0.0, 0.0087)},
+                   {"articulation_noise", uniform(0.0, 0.0087)},
+                   {"delay", delays[std::uniform_int_distribution<int>(0, 2)(rng)]},
+                   {"actuation_delay", delays[std::uniform_int_distribution<int>(0, 2)(rng)]},
+                   {"seed", std::uniform_int_distribution<int>(0, (1 << 30) - 1)(rng)}};
+  }
+  const double half_pi = 0.5 * kPi, sgn = c.backward ? -1.0 : 1.0;
+  c.file = {{"name", "beyond-reach-" + std::to_string(index)},
+            {"vehicle",
+             {{"tractor_wheelbase", L1},
+              {"trailer_wheelbase", L2},
+              {"hitch_offset", M},
+              {"max_steer", max_steer},
+              {"max_steer_rate", rate}}},
+            {"path",
+             {{{"direction", c.backward ? "backward" : "forward"},
+               {"knots",
+                {{0.0, 0.0, 0.0, 0.0},
+                 {sgn * A, 0.0, 0.0, 0.0},
+                 {sgn * (A + R), sgn * R, half_pi, 0.0},
+                 {sgn * (A + R), sgn * (R + B), half_pi, 0.0}}}}}},
+            {"start", {{"trailer", {0.0, 0.0, 0.0}}, {"articulation", 0.0}}},
+            {"speed", speed},
+            {"duration", 3.0 * (A + B + 2.0 * R) / speed + 60.0},
+            {"plant", plant}};
+  if (c.noisy) c.file["measurement"] = measurement;
+  return c;
+}
+
+struct Outcome {
+  bool valid = false;
+  bool reached = false, jackknifed = false;
+  int corrections = 0;
+  double rms_m = 0.0;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(std::lround(p * static_cast<double>(v.size() - 1))))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: beyond_reach RUNS SEED PLANT [SHARE...]\n");
+    return 2;
+  }
+  std::vector<Variant> variants = kDefaultVariants;
+  std::vector<std::string> share_names;
+  if (argc > 4) {
+    variants.clear();
+    for (int a = 4; a < argc; ++a) share_names.push_back(std::string("`articulation_plan_rate_share` ") + argv[a]);
+    for (int a = 4; a < argc; ++a) {
+      const double share = std::atof(argv[a]);
+      if (!(share > 0.0 && share <= 1.0)) {
+        std::fprintf(stderr, "beyond_reach: a share must be in (0, 1], got %s\n", argv[a]);
+        return 2;
+      }
+      variants.push_back({share_names[a - 4].c_str(), std::nullopt, share, 0.0});
+    }
+  }
+  const int runs = std::atoi(argv[1]);
+  const auto seed = static_cast<std::uint64_t>(std::strtoull(argv[2], nullptr, 10));
+  const std::string plant = argv[3];
+  std::mt19937_64 rng(seed);
+  std::vector<Case> cases;
+  for (int i = 0; i < runs; ++i) cases.push_back(draw(rng, i, plant));
+
+  std::vector<std::vector<Outcome>> out(variants.size(), std::vector<Outcome>(cases.size()));
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t job; (job = next++) < cases.size() * variants.size();) {
+      const std::size_t i = job / variants.size(), v = job % variants.size();
+      Scenario sc;
+      try {
+        sc = io::parse_scenario(cases[i].file.dump(), "case " + std::to_string(i));
+      } catch (const std::exception&) {
+        continue;  // beyond what the vehicle can hold: the reader refuses it, for every variant
+      }
+      const Variant& var = variants[v];
+      if (var.feed_forward) sc.predictive.plan_steering_feed_forward = *var.feed_forward;
+      if (var.rate_share > 0.0) sc.predictive.plan_steer_rate_share = var.rate_share;
+      if (var.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = var.filter_gain;
+      const RunSummary s = run_scenario(sc).summary;
+      out[v][i] = {true, s.reached_end, s.jackknifed, s.corrections, s.lateral_error.rms};
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+
+  std::size_t refused = 0;
+  for (std::size_t i = 0; i < cases.size(); ++i) refused += out[0][i].valid ? 0 : 1;
+  std::printf("%d turns drawn with seed %llu on the %s plant; %zu refused by the scenario reader (a curvature the "
+              "rig cannot hold at all), %zu driven.\n\n",
+              runs, static_cast<unsigned long long>(seed), plant.c_str(), refused, cases.size() - refused);
+  std::printf("| measurements | variant | runs | reached the end | jackknifes | runs with a correction | lateral rms "
+              "p50 / p90 / p99 (mm) | mean (mm) |\n|---|---|---|---|---|---|---|---|\n");
+  for (const char* which : {"all", "clean", "noise and delays"}) {
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      std::vector<double> rms;
+      int reached = 0, jackknifes = 0, corrected = 0;
+      for (std::size_t i = 0; i < cases.size(); ++i) {
+        const Outcome& o = out[v][i];
+        if (!o.valid) continue;
+        if (which[0] == 'c' && cases[i].noisy) continue;
+        if (which[0] == 'n' && !cases[i].noisy) continue;
+        rms.push_back(1000.0 * o.rms_m);
+        reached += o.reached;
+        jackknifes += o.jackknifed;
+        corrected += o.corrections > 0;
+      }
+      double mean = 0.0;
+      for (double r : rms) mean += r;
+      mean /= std::max<std::size_t>(rms.size(), 1);
+      std::printf("| %s | %s | %zu | %d | %d | %d | %.1f / %.1f / %.1f | %.1f |\n", which, variants[v].name,
+                  rms.size(), reached, jackknifes, corrected, percentile(rms, 0.5), percentile(rms, 0.9),
+                  percentile(rms, 0.99), mean);
+    }
+  }
+  return 0;
+}
