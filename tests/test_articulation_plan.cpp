@@ -531,6 +531,21 @@ TEST(ArticulationPlan, TheSteeringFeedForwardLeavesJoinsAlone) {
   }
 }
 
+TEST(ArticulationPlan, TheRateShareLeavesTheJoinFromTheStartAtTheFullRate) {
+  // line-backward joins its line from 2 m off along a plan from the start and
+  // has no segment beyond reach: the share, which bounds the plans of such
+  // segments only, must change no command (the join starts at once and needs
+  // the actuator's whole rate).
+  Scenario full = shipped("line-backward");
+  full.predictive.plan_steer_rate_share = 1.0;
+  Scenario small = full;
+  small.predictive.plan_steer_rate_share = 0.1;
+  const RunResult a = run_scenario(full), b = run_scenario(small);
+  ASSERT_TRUE(a.summary.reached_end);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+}
+
 TEST(ArticulationPlan, TheRateLeftToTheFeedbackAbsorbsSensorNoise) {
   // Docking under 2 cm / 0.5 deg of sensor noise: fed forward along a plan
   // that uses the actuator's whole rate, a trailer the noise has put behind

@@ -524,6 +524,9 @@ TEST(EndOfPath, AWheelSpeedJitteringAroundZeroStillEndsTheRun) {
   ASSERT_TRUE(jittery.has_value()) << "the settle window restarted on every jitter above the stop threshold";
   EXPECT_NEAR(jittery->x_m, clean->x_m, 0.005);
   EXPECT_NEAR(jittery->y_m, clean->y_m, 0.005);
+  // A reading that swings to 15 mm/s is motion, not dither: the band is
+  // bounded, and such a stop is never judged.
+  EXPECT_FALSE(run(15.0 * stop_mps).has_value());
 }
 
 // --- end retries (TrackingParams::end_retries)

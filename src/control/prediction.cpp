@@ -57,7 +57,9 @@ ClosedFormMinimiser::Solution ClosedFormMinimiser::solve_with_curvature(const Pr
   const double kappa = ((phi_des - phi) / vdt + trig.sin_articulation / L2) / gain;
   const double raw = std::atan(kappa * L1);
   const double steer = clamp_abs(raw, g_.max_steer_rad);
-  if (steer == raw) return {steer, kappa};
+  // A NaN (a non-finite phi_des) passes through as NaN, for the caller's
+  // finiteness check to stop on, rather than becoming a full lock.
+  if (steer == raw || std::isnan(raw)) return {steer, kappa};
   return {steer, steer > 0.0 ? max_curvature_per_m_ : -max_curvature_per_m_};
 }
 

@@ -69,11 +69,15 @@ constexpr std::size_t kNoSegment = static_cast<std::size_t>(-1);
 constexpr double kEndConfidence = 3.0;
 // How long, in settle times, the window may grow while undecided.
 constexpr double kMaxSettleWindows = 4.0;
-// Once the settle window has started, only a speed this many times the stop
-// threshold ends it: a wheel-speed signal that jitters around zero (MuJoCo's
-// contact creep: +-1.2 mm/s on a stopped semi-trailer) would otherwise
-// restart the window every few samples and the end would never be judged.
-constexpr double kSettleExitSpeedFactor = 10.0;
+// Once the settle window has started, only a speed above this (or above the
+// stop threshold, if that is higher) ends it: a wheel-speed signal that
+// dithers around zero (MuJoCo's contact creep: +-1.2 mm/s on a stopped
+// semi-trailer) would otherwise restart the window every few samples and the
+// end would never be judged. An absolute band, since the dither is the
+// sensor's and not the threshold's; over the longest window (4 x end_settle)
+// it lets a stop drift at most a few centimetres, which the window's mean
+// and spread then see.
+constexpr double kSettleExitSpeedMps = 0.01;
 
 // The given path, and when retries are enabled its final segment driven back
 // (pull-away) and forth (new approach): exact copies of the same curve.
@@ -163,7 +167,7 @@ Command TrackingController::step(const Measurement& raw) noexcept {
     return safe_stop(ControlStatus::kLostPath, m);
 
   const bool standing = std::abs(m.speed_mps) <
-                        (settling_ ? kSettleExitSpeedFactor : 1.0) * params_.stopped_speed_mps;
+                        (settling_ ? std::max(kSettleExitSpeedMps, params_.stopped_speed_mps) : params_.stopped_speed_mps);
   const double remaining = progress_.remaining_m();
   if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
   if (!standing) settling_ = false;

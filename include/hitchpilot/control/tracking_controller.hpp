@@ -29,6 +29,8 @@ struct TrackingParams {
   /// Beyond this distance from the path the controller stops (kLostPath).
   double lost_path_m = 10.0;
   /// Speed below which the vehicle counts as stopped (gear changes, the end).
+  /// Once the end's settle window has started, it counts as stopped up to
+  /// 1 cm/s or this, whichever is higher (a stopped rig's speed dithers).
   double stopped_speed_mps = 1e-3;
   /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
   double correction_speed_fraction = 1.0;
@@ -67,7 +69,8 @@ struct TrackingParams {
   /// Share of each measurement the state estimate takes (MeasurementFilter);
   /// 1 uses the measurements as they come. In (0, 1]. The default averages a
   /// noisy sensor over about 20 control periods; a model-explained motion
-  /// passes unchanged, so a clean sensor sees no difference (docs/controller.md).
+  /// passes unchanged, but what the model does not explain (tyre slip, a
+  /// push) is followed with a lag of about period / gain (docs/controller.md).
   double measurement_filter_gain = 0.05;
 
   /// Empty when usable, else "field: reason" for the first bad field.
