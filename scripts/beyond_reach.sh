@@ -19,6 +19,7 @@ trap 'rm -f "$tmp"' EXIT
   echo "the turns whose curvature the rig cannot hold at all; the rest are beyond reach (planned) or at it."
   echo "The lateral rms is the control point's error from the path, which a turn beyond reach cannot follow:"
   echo "its floor is the plan's own offset. Variants are the defaults with one \`controller\` field changed."
+  echo "Percentiles are nearest-rank, as in the sweeps' aggregate.json."
   echo
   echo "## Kinematic plant"
   echo

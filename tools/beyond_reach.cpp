@@ -23,6 +23,7 @@
 
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
+#include "hitchpilot/sweep/sweep.hpp"
 
 using namespace hitchpilot;
 using nlohmann::json;
@@ -100,17 +101,10 @@ Case draw(std::mt19937_64& rng, int index, const std::string& plant) {
 }
 
 struct Outcome {
-  bool valid = false;
   bool reached = false, jackknifed = false;
   int corrections = 0;
   double rms_m = 0.0;
 };
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(std::lround(p * static_cast<double>(v.size() - 1))))];
-}
 
 }  // namespace
 
@@ -139,32 +133,36 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(seed);
   std::vector<Case> cases;
   for (int i = 0; i < runs; ++i) cases.push_back(draw(rng, i, plant));
+  // Read once per case; empty where the reader refuses the file (a curvature
+  // beyond what the vehicle can hold), which it does for every variant.
+  std::vector<std::optional<Scenario>> scenarios(cases.size());
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    try {
+      scenarios[i] = io::parse_scenario(cases[i].file.dump(), "case " + std::to_string(i));
+    } catch (const std::exception&) {
+    }
+  }
 
   std::vector<std::vector<Outcome>> out(variants.size(), std::vector<Outcome>(cases.size()));
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     for (std::size_t job; (job = next++) < cases.size() * variants.size();) {
       const std::size_t i = job / variants.size(), v = job % variants.size();
-      Scenario sc;
-      try {
-        sc = io::parse_scenario(cases[i].file.dump(), "case " + std::to_string(i));
-      } catch (const std::exception&) {
-        continue;  // beyond what the vehicle can hold: the reader refuses it, for every variant
-      }
+      if (!scenarios[i]) continue;
+      Scenario sc = *scenarios[i];
       const Variant& var = variants[v];
       if (var.feed_forward) sc.predictive.plan_steering_feed_forward = *var.feed_forward;
       if (var.rate_share > 0.0) sc.predictive.plan_steer_rate_share = var.rate_share;
       if (var.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = var.filter_gain;
       const RunSummary s = run_scenario(sc).summary;
-      out[v][i] = {true, s.reached_end, s.jackknifed, s.corrections, s.lateral_error.rms};
+      out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.lateral_error.rms};
     }
   };
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
 
-  std::size_t refused = 0;
-  for (std::size_t i = 0; i < cases.size(); ++i) refused += out[0][i].valid ? 0 : 1;
+  const auto refused = static_cast<std::size_t>(std::count(scenarios.begin(), scenarios.end(), std::nullopt));
   std::printf("%d turns drawn with seed %llu on the %s plant; %zu refused by the scenario reader (a curvature the "
               "rig cannot hold at all), %zu driven.\n\n",
               runs, static_cast<unsigned long long>(seed), plant.c_str(), refused, cases.size() - refused);
@@ -175,8 +173,8 @@ int main(int argc, char** argv) {
       std::vector<double> rms;
       int reached = 0, jackknifes = 0, corrected = 0;
       for (std::size_t i = 0; i < cases.size(); ++i) {
+        if (!scenarios[i]) continue;
         const Outcome& o = out[v][i];
-        if (!o.valid) continue;
         if (which[0] == 'c' && cases[i].noisy) continue;
         if (which[0] == 'n' && !cases[i].noisy) continue;
         rms.push_back(1000.0 * o.rms_m);
@@ -187,9 +185,10 @@ int main(int argc, char** argv) {
       double mean = 0.0;
       for (double r : rms) mean += r;
       mean /= std::max<std::size_t>(rms.size(), 1);
-      std::printf("| %s | %s | %zu | %d | %d | %d | %.1f / %.1f / %.1f | %.1f |\n", which, variants[v].name,
-                  rms.size(), reached, jackknifes, corrected, percentile(rms, 0.5), percentile(rms, 0.9),
-                  percentile(rms, 0.99), mean);
+      const std::size_t driven = rms.size();
+      const Quantiles q = quantiles(std::move(rms));  // nearest rank, as the sweeps' aggregate.json
+      std::printf("| %s | %s | %zu | %d | %d | %d | %.1f / %.1f / %.1f | %.1f |\n", which, variants[v].name, driven,
+                  reached, jackknifes, corrected, q.p50, q.p90, q.p99, mean);
     }
   }
   return 0;
