@@ -34,8 +34,9 @@ enum class Where { kForward, kNearCusp, kReverse };
 // Times controller.step() on one state. The controller is advanced to the
 // wanted segment first; every iteration then sees the same measurement, so a
 // warm-started solver (nmpc) is timed at its steady re-solve cost.
-void BM_Call(benchmark::State& st, const std::string& controller, Where where) {
-  const Scenario sc = cusp_scenario();
+void BM_Call(benchmark::State& st, const std::string& controller, Where where, double latency_s) {
+  Scenario sc = cusp_scenario();
+  sc.predictive.tracking.latency_compensation_s = latency_s;
   const Path path(sc.path);
   auto c = make_controller(sc, path, controller);
   const VehicleGeometry& g = sc.vehicle;
@@ -89,10 +90,12 @@ void register_all() {
   for (const std::string& p : plant_names())
     benchmark::RegisterBenchmark(("Plant/" + p + "/300s").c_str(), BM_Plant_300s, p)->Unit(benchmark::kMillisecond);
   for (const std::string& c : controller_names()) {
-    benchmark::RegisterBenchmark(("Call/" + c + "/forward").c_str(), BM_Call, c, Where::kForward);
-    benchmark::RegisterBenchmark(("Call/" + c + "/near_cusp").c_str(), BM_Call, c, Where::kNearCusp);
-    benchmark::RegisterBenchmark(("Call/" + c + "/reverse").c_str(), BM_Call, c, Where::kReverse);
+    benchmark::RegisterBenchmark(("Call/" + c + "/forward").c_str(), BM_Call, c, Where::kForward, 0.0);
+    benchmark::RegisterBenchmark(("Call/" + c + "/near_cusp").c_str(), BM_Call, c, Where::kNearCusp, 0.0);
+    benchmark::RegisterBenchmark(("Call/" + c + "/reverse").c_str(), BM_Call, c, Where::kReverse, 0.0);
   }
+  // The latency compensation's own cost: 0.2 s carried across ten 20 ms commands.
+  benchmark::RegisterBenchmark("Call/lombard2026/reverse_latency_0.2s", BM_Call, "lombard2026", Where::kReverse, 0.2);
   benchmark::RegisterBenchmark("Run/docking_300s", BM_Run_Docking300s)->Unit(benchmark::kMillisecond);
 }
 

@@ -20,18 +20,7 @@ trap 'rm -rf "$out"' EXIT
   for spec in sweeps/ablation/*.json; do
     name=$(basename "$spec" .json)
     build/hitchpilot sweep "$spec" --out "$out/$name" -q
-    python3 - "$spec" "$out/$name" <<'PY'
-import csv, json, sys
-spec = json.load(open(sys.argv[1]))
-agg = json.load(open(sys.argv[2] + "/aggregate.json"))["groups"][0]
-rows = list(csv.DictReader(open(sys.argv[2] + "/runs.csv")))
-override = json.dumps(spec.get("controller", {})).replace("|", "\\|") or "{}"
-corr = sum(1 for r in rows if int(r["corrections"]) > 0)
-retry = sum(1 for r in rows if int(r["end_retries"]) > 0)
-t = sum(float(r["sim_time"]) for r in rows) / len(rows)
-print(f"| {spec['name']} | {spec['seed']} | `{override}` | {100 * agg['success_rate']:.1f} % ({agg['successes']}/{agg['runs']}) | "
-      f"{agg['jackknifes']} | {corr} | {retry} | {1e3 * agg['lateral_rms']['p50']:.0f} / {1e3 * agg['lateral_rms']['p90']:.0f} | {t:.1f} |")
-PY
+    python3 scripts/sweep_row.py "$spec" "$out/$name" ablation
   done
 } > docs/sweep-ablation.md
 echo "wrote docs/sweep-ablation.md"

@@ -470,19 +470,30 @@ TEST(Anticipation, ReadingTheFeedForwardWhereEachStepEndsMovesTheHorizonAStepAlo
 
 // --- stopping at the end despite delays (TrackingParams::overshoot_tolerance_m)
 
+namespace {
+
+// A 30 m straight in one gear at 1.5 m/s with 0.1 s of sensing and 0.1 s of
+// actuation delay.
+Scenario delayed_stop_scenario(Direction dir) {
+  Scenario sc;
+  sc.name = "delayed-stop";
+  const double m = dir == Direction::kForward ? 1.0 : -1.0;
+  sc.path = {{dir, {{0, 0, 0, 0}, {m * 30, 0, 0, 0}}}};
+  sc.speed_mps = 1.5;
+  sc.duration_s = 120.0;
+  sc.measurement.delay_s = 0.1;
+  sc.measurement.actuation_delay_s = 0.1;
+  return sc;
+}
+
+}  // namespace
+
 TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
   // With 0.1 s of sensing and 0.1 s of actuation delay at 1.5 m/s every stop
   // planned from measurements comes about speed x delay late. The controller
   // must come back to the end point rather than finish where it stopped.
   for (Direction dir : {Direction::kForward, Direction::kBackward}) {
-    Scenario sc;
-    sc.name = "delayed-stop";
-    const double m = dir == Direction::kForward ? 1.0 : -1.0;
-    sc.path = {{dir, {{0, 0, 0, 0}, {m * 30, 0, 0, 0}}}};
-    sc.speed_mps = 1.5;
-    sc.duration_s = 120.0;
-    sc.measurement.delay_s = 0.1;
-    sc.measurement.actuation_delay_s = 0.1;
+    const Scenario sc = delayed_stop_scenario(dir);
     Scenario no_return = sc;
     no_return.predictive.tracking.overshoot_tolerance_m = 1.0;  // finishes wherever it stands
     const RunResult with = run_scenario(sc), without = run_scenario(no_return);
@@ -738,5 +749,158 @@ TEST(HitchTransient, AnOffAxleHitchTracksACurvingPathCloser) {
     ASSERT_TRUE(a.reached_end) << to_string(dir);
     ASSERT_TRUE(b.reached_end) << to_string(dir);
     EXPECT_LT(a.lateral_error.rms, 0.5 * b.lateral_error.rms) << to_string(dir);
+  }
+}
+
+// --- latency compensation (TrackingParams::latency_compensation_s)
+
+namespace {
+
+Scenario delayed(Scenario sc, double sensing_s, double actuation_s, double compensated_s) {
+  sc.measurement.delay_s = sensing_s;
+  sc.measurement.actuation_delay_s = actuation_s;
+  sc.predictive.tracking.latency_compensation_s = compensated_s;
+  return sc;
+}
+
+// Largest gap between two runs' lateral errors at the control point, the
+// second read `shift` rows later, over the first's rows.
+double largest_gap_m(const RunResult& a, const RunResult& b, std::size_t shift) {
+  double gap = 0.0;
+  for (std::size_t i = 0; i < a.trace.size(); ++i) {
+    const std::size_t j = std::min(i + shift, b.trace.size() - 1);
+    gap = std::max(gap, std::abs(a.trace[i].lateral_error_m - b.trace[j].lateral_error_m));
+  }
+  return gap;
+}
+
+}  // namespace
+
+TEST(Latency, PredictsTheStateTheSentCommandsLeadTo) {
+  // Open loop against the plant itself (its own integrator, steps and
+  // ramps): the state measured d periods ago, carried across d periods with
+  // the commands sent since, is the state now.
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  constexpr int d = 5;
+  constexpr double period = 0.02;
+  PredictiveParams p;
+  p.tracking.latency_compensation_s = d * period;
+  PredictiveTrailerController c(sc.vehicle, path, p);
+  KinematicPlant plant(sc.vehicle, {});
+  plant.reset(initial_state(sc), 0.0, 0.0);
+  std::vector<Measurement> truth;
+  c.reset({0.0, plant.state(), 0.0, 0.0});
+  double worst_m = 0.0, worst_rad = 0.0;
+  for (int k = 0; k < 2500; ++k) {
+    truth.push_back({k * period, plant.state(), plant.speed_mps(), plant.steer_rad()});
+    if (k >= d) {
+      Measurement old = truth[k - d];
+      old.time_s = k * period;
+      const Measurement now = c.across_latency(old);
+      const VehicleState& s = truth[k].state;
+      worst_m = std::max(worst_m, std::hypot(now.state.x_m - s.x_m, now.state.y_m - s.y_m));
+      worst_rad = std::max({worst_rad, std::abs(now.state.heading_rad - s.heading_rad),
+                            std::abs(now.state.articulation_rad - s.articulation_rad),
+                            std::abs(now.steer_rad - truth[k].steer_rad)});
+      // Speed and time stay the measurement's.
+      EXPECT_EQ(now.speed_mps, old.speed_mps);
+      EXPECT_EQ(now.time_s, old.time_s);
+    }
+    const Command cmd = c.step(truth[k]);
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, period);
+  }
+  EXPECT_LT(worst_m, 1e-3);
+  EXPECT_LT(worst_rad, 1e-3);
+  // Measured without the carry, the same states are far apart: the test sees it.
+  double uncarried_m = 0.0;
+  for (int k = d; k < 2500; ++k)
+    uncarried_m = std::max(uncarried_m, std::hypot(truth[k - d].state.x_m - truth[k].state.x_m,
+                                                   truth[k - d].state.y_m - truth[k].state.y_m));
+  EXPECT_GT(uncarried_m, 0.05);
+}
+
+TEST(Latency, CompensatedDelaysOnTheKinematicPlantDriveAsWithoutThem) {
+  // With the latency known, the delayed loop is the delay-free one shifted
+  // by the actuation delay: the rig stands still for it, then moves as the
+  // delay-free rig did.
+  Scenario line;
+  line.name = "line-forward-offset";
+  line.path = {{Direction::kForward, {{0, 0, 0, 0}, {40, 0, 0, 0}}}};
+  line.start.pose = {0.0, 1.0, 0.0};
+  line.duration_s = 80.0;
+  for (const Scenario& base : {docking_scenario(), line}) {
+    const RunResult clean = run_scenario(base);
+    const RunResult compensated = run_scenario(delayed(base, 0.1, 0.1, 0.2));
+    const RunResult uncompensated = run_scenario(delayed(base, 0.1, 0.1, 0.0));
+    ASSERT_TRUE(clean.summary.reached_end && compensated.summary.reached_end) << base.name;
+    const std::size_t shift = 5;  // the actuation delay in 20 ms periods
+    const double gap_m = largest_gap_m(clean, compensated, shift);
+    const double uncompensated_gap_m = largest_gap_m(clean, uncompensated, shift);
+    EXPECT_LT(gap_m, 0.002) << base.name;
+    EXPECT_GT(uncompensated_gap_m, 5.0 * gap_m) << base.name;
+    // The end is judged on measurements, which arrive a sensing delay late.
+    EXPECT_NEAR(compensated.summary.sim_time_s, clean.summary.sim_time_s + 0.2, 0.03) << base.name;
+  }
+}
+
+TEST(Latency, ZeroUsesTheMeasurementAsItIs) {
+  const Scenario sc = delayed(docking_scenario(), 0.1, 0.1, 0.0);
+  Scenario unset = sc;
+  unset.predictive.tracking = TrackingParams{};
+  const RunResult a = run_scenario(sc), b = run_scenario(unset);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+}
+
+TEST(Latency, StepStaysAllocationFreeAndForgetsCommandsAfterAStepBackInTime) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveParams p;
+  p.tracking.latency_compensation_s = 0.3;
+  PredictiveTrailerController c(sc.vehicle, path, p);
+  KinematicPlant plant(sc.vehicle, {});
+  plant.reset(initial_state(sc), 0.0, 0.0);
+  c.reset({0.0, plant.state(), 0.0, 0.0});
+  const long before = g_allocations.load();
+  for (int k = 0; k < 1500; ++k) {
+    const Command cmd = c.step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+    ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps));
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  // Back at t = 1 s: the commands sent after it are not the past.
+  const Measurement earlier{1.0, plant.state(), plant.speed_mps(), plant.steer_rad()};
+  (void)c.step(earlier);
+  const Measurement carried = c.across_latency({1.0, plant.state(), plant.speed_mps(), plant.steer_rad()});
+  EXPECT_EQ(carried.state.x_m, earlier.state.x_m);
+  EXPECT_EQ(carried.steer_rad, earlier.steer_rad);
+}
+
+TEST(Latency, RefusesALatencyOutsideZeroToOneSecond) {
+  const Path path({{Direction::kBackward, {{0, 0, 0, 0}, {-12, 0, 0, 0}}}});
+  for (double bad : {-0.01, 1.01, std::nan("")}) {
+    PredictiveParams p;
+    p.tracking.latency_compensation_s = bad;
+    try {
+      PredictiveTrailerController c(VehicleGeometry{}, path, p);
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("latency_compensation"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Latency, CompensatedTheStopIsOnTimeWithoutCreepingBack) {
+  // The case of EndOfPath.DelaysMakeTheStopLateAndTheVehicleCreepsBack with
+  // the latency known: the stop is planned from where the vehicle will be,
+  // so it comes where it should, with no creep back needed.
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    Scenario sc = delayed_stop_scenario(dir);
+    sc.predictive.tracking.latency_compensation_s = 0.2;
+    sc.predictive.tracking.overshoot_tolerance_m = 1.0;  // finishes wherever it stands
+    const RunResult r = run_scenario(sc);
+    ASSERT_TRUE(r.summary.reached_end) << r.summary.end_reason;
+    EXPECT_LT(r.summary.end_distance_m, 2.0 * sc.predictive.tracking.speed.stop_tolerance_m);
   }
 }

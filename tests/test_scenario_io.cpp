@@ -143,6 +143,7 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
                      {"end_tolerance", 0.08},
                      {"retry_distance", 12.5},
                      {"measurement_filter_gain", 0.4},
+                     {"latency_compensation", 0.14},
                      {"reverse_horizon", 1.3},
                      {"hitch_transient", false},
                      {"articulation_plan", false},
@@ -178,6 +179,7 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(p.tracking.end_tolerance_m, 0.08);
   EXPECT_DOUBLE_EQ(*p.tracking.retry_distance_m, 12.5);
   EXPECT_DOUBLE_EQ(p.tracking.measurement_filter_gain, 0.4);
+  EXPECT_DOUBLE_EQ(p.tracking.latency_compensation_s, 0.14);
   EXPECT_DOUBLE_EQ(*p.reverse_horizon_m, 1.3);
   EXPECT_FALSE(p.hitch_transient);
   EXPECT_FALSE(p.plan_beyond_reach);
@@ -541,6 +543,12 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.measurement_filter_gain"},
       {"filter_gain_above_one", [](json& j) { j["controller"] = {{"measurement_filter_gain", 1.5}}; },
        "controller.measurement_filter_gain"},
+      {"latency_negative", [](json& j) { j["controller"] = {{"latency_compensation", -0.1}}; },
+       "controller.latency_compensation"},
+      {"latency_above_one_second", [](json& j) { j["controller"] = {{"latency_compensation", 2.0}}; },
+       "controller.latency_compensation"},
+      {"latency_not_a_number", [](json& j) { j["controller"] = {{"latency_compensation", "0.1"}}; },
+       "controller.latency_compensation"},
       {"reverse_horizon_string", [](json& j) { j["controller"] = {{"reverse_horizon", "long"}}; },
        "controller.reverse_horizon"},
       {"transient_not_bool", [](json& j) { j["controller"] = {{"hitch_transient", 1}}; },

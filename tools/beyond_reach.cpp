@@ -35,6 +35,7 @@ struct Variant {
   std::optional<bool> feed_forward;  ///< empty: the default
   double rate_share;                 ///< 0: the default
   double filter_gain;                ///< 0: the default
+  bool compensate_latency = false;   ///< latency_compensation set to the case's delays
 };
 
 const std::vector<Variant> kDefaultVariants = {
@@ -42,6 +43,7 @@ const std::vector<Variant> kDefaultVariants = {
     {"plan at the full steering rate (`articulation_plan_rate_share` 1)", std::nullopt, 1.0, 0.0},
     {"no feed-forward (`articulation_plan_feed_forward` false)", false, 0.0, 0.0},
     {"no feed-forward, `measurement_filter_gain` 0.15 (the defaults before 2026-12-18)", false, 0.0, 0.15},
+    {"defaults, `latency_compensation` set to the case's two delays (docs/latency.md)", std::nullopt, 0.0, 0.0, true},
 };
 
 // One drawn case: the scenario file's text, so that the reader's checks
@@ -154,6 +156,8 @@ int main(int argc, char** argv) {
       if (var.feed_forward) sc.predictive.plan_steering_feed_forward = *var.feed_forward;
       if (var.rate_share > 0.0) sc.predictive.plan_steer_rate_share = var.rate_share;
       if (var.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = var.filter_gain;
+      if (var.compensate_latency)
+        sc.predictive.tracking.latency_compensation_s = sc.measurement.delay_s + sc.measurement.actuation_delay_s;
       const RunSummary s = run_scenario(sc).summary;
       out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.lateral_error.rms};
     }

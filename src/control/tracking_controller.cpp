@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "hitchpilot/vehicle/steering_actuator.hpp"
@@ -52,6 +53,8 @@ std::string TrackingParams::validate() const {
     return "measurement_filter_gain: must be in (0, 1]";
   if (retry_distance_m && !(*retry_distance_m > 0.0 && *retry_distance_m <= 1000.0))
     return "retry_distance: must be in (0, 1000] m";
+  if (!(latency_compensation_s >= 0.0 && latency_compensation_s <= 1.0))
+    return "latency_compensation: must be in [0, 1] s";
   return {};
 }
 
@@ -78,6 +81,11 @@ constexpr double kMaxSettleWindows = 4.0;
 // it lets a stop drift at most a few centimetres, which the window's mean
 // and spread then see.
 constexpr double kSettleExitSpeedMps = 0.01;
+// The shortest control period whose commands across_latency() keeps in full.
+constexpr double kMinLatencyPeriodS = 1e-3;
+// Longest step of the prediction across the latency: at 2 m/s and a 5 m
+// radius, RK4 over 20 ms is exact to well under a millimetre.
+constexpr double kMaxLatencyStepS = 0.02;
 
 // The given path, and when retries are enabled its final segment driven back
 // (pull-away) and forth (new approach): exact copies of the same curve.
@@ -111,6 +119,9 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       pull_away_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 1 : kNoSegment),
       approach_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 2 : kNoSegment) {
   pull_away_m_ = retry_pull_away_m(g, params, path.segment(final_index_).length_m());
+  // The latency's commands plus the one active when it starts.
+  if (params.latency_compensation_s > 0.0)
+    sent_.resize(static_cast<std::size_t>(std::ceil(params.latency_compensation_s / kMinLatencyPeriodS)) + 2);
 }
 
 void TrackingController::reset(const Measurement& m) {
@@ -125,7 +136,65 @@ void TrackingController::reset(const Measurement& m) {
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
   last_speed_command_mps_ = 0.0;
+  // Before the first command: the steering it starts with, standing.
+  sent_first_ = sent_count_ = 0;
+  if (!sent_.empty()) {
+    sent_[0] = {std::numeric_limits<double>::lowest(), last_steer_rad_, 0.0};
+    sent_count_ = 1;
+  }
   on_reset(m, progress_);
+}
+
+void TrackingController::remember(double time_s, const Command& c) noexcept {
+  if (sent_.empty()) return;
+  if (sent_count_ > 0 && time_s < sent(sent_count_ - 1).time_s) sent_count_ = 0;
+  // What no later span needs: all but the last command sent at or before
+  // the latency's start.
+  const double span_start_s = time_s - params_.latency_compensation_s;
+  while (sent_count_ >= 2 && sent(1).time_s <= span_start_s) {
+    sent_first_ = (sent_first_ + 1) % sent_.size();
+    --sent_count_;
+  }
+  if (sent_count_ == sent_.size()) {
+    sent_first_ = (sent_first_ + 1) % sent_.size();
+    --sent_count_;
+  }
+  sent_[(sent_first_ + sent_count_) % sent_.size()] = {time_s, c.steer_rad, c.speed_mps};
+  ++sent_count_;
+}
+
+Measurement TrackingController::across_latency(const Measurement& m) const noexcept {
+  if (sent_count_ == 0) return m;
+  const double start_s = m.time_s - params_.latency_compensation_s;
+  std::size_t k = 0;
+  while (k + 1 < sent_count_ && sent(k + 1).time_s <= start_s) ++k;
+  // The plant's speed follows the commands, which change no faster than
+  // this; from the measured speed it is reached at the same rate.
+  const double speed_rate = std::max(params_.speed.max_accel_mps2, params_.speed.max_decel_mps2);
+  Measurement out = m;
+  VehicleState& s = out.state;
+  double steer = m.steer_rad, speed = m.speed_mps, time_s = start_s;
+  for (; k < sent_count_; ++k) {
+    const Sent& c = sent(k);
+    // Before the first command known (a step back in time forgot the
+    // earlier ones) nothing is predicted.
+    time_s = std::max(time_s, c.time_s);
+    const double until_s = k + 1 < sent_count_ ? std::min(sent(k + 1).time_s, m.time_s) : m.time_s;
+    if (!(until_s > time_s)) continue;
+    const int n = static_cast<int>(std::ceil((until_s - time_s) / kMaxLatencyStepS));
+    const double h = (until_s - time_s) / n;
+    for (int i = 0; i < n; ++i) {
+      // The actuator's rate limit and the speed's ramp, held at their means
+      // over the step, as the plants ramp them.
+      const double steer_end = steer_toward(g_, steer, c.steer_rad, h);
+      const double speed_end = speed + std::clamp(c.speed_mps - speed, -speed_rate * h, speed_rate * h);
+      s = rk4_step(g_, s, 0.5 * (speed + speed_end), std::tan(0.5 * (steer + steer_end)) / g_.tractor_wheelbase_m, h);
+      steer = steer_end, speed = speed_end;
+    }
+    time_s = until_s;
+  }
+  out.steer_rad = steer;
+  return out;
 }
 
 Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
@@ -140,6 +209,12 @@ Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
 }
 
 Command TrackingController::step(const Measurement& raw) noexcept {
+  const Command c = decide(raw);
+  remember(raw.time_s, c);
+  return c;
+}
+
+Command TrackingController::decide(const Measurement& raw) noexcept {
   {
     const VehicleState& s = raw.state;
     if (!all_finite(raw.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, raw.speed_mps, raw.steer_rad))
@@ -154,7 +229,9 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   // rig folding must stop it at once, not after the filter believes it.
   if (std::abs(raw.state.articulation_rad) > max_articulation_rad_)
     return safe_stop(ControlStatus::kArticulationUnsafe, raw);
-  const Measurement m = filter_.update(raw);
+  // The filter estimates the state when it was measured; the decision is
+  // for when the command acts.
+  const Measurement m = across_latency(filter_.update(raw));
   const VehicleState& s = m.state;
 
   const Pose2 cp = control_point(s);

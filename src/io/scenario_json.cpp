@@ -564,7 +564,7 @@ class ScenarioParser {
                           "articulation_plan_feed_forward", "articulation_plan_rate_share",
                           "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
-                          "retry_distance", "measurement_filter_gain", "nmpc"});
+                          "retry_distance", "measurement_filter_gain", "latency_compensation", "nmpc"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
     if (const json* v = r.optional("nmpc")) nmpc(*v, sc.nmpc);
 
@@ -663,6 +663,11 @@ class ScenarioParser {
       const double x = number(*v, "controller.measurement_filter_gain");
       if (!(x > 0.0 && x <= 1.0)) fail("controller.measurement_filter_gain", "must be in (0, 1], got " + fmt(x));
       p.tracking.measurement_filter_gain = x;
+    }
+    if (const json* v = r.optional("latency_compensation")) {
+      const double x = number(*v, "controller.latency_compensation");
+      if (!(x >= 0.0 && x <= 1.0)) fail("controller.latency_compensation", "must be in [0, 1] s, got " + fmt(x));
+      p.tracking.latency_compensation_s = x;
     }
     if (const json* v = r.optional("retry_distance"))
       p.tracking.retry_distance_m = positive_max(*v, "controller.retry_distance", kMaxControllerLengthM, "m");

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hitchpilot/control/controller.hpp"
 #include "hitchpilot/control/measurement_filter.hpp"
@@ -72,6 +73,16 @@ struct TrackingParams {
   /// passes unchanged, but what the model does not explain (tyre slip, a
   /// push) is followed with a lag of about period / gain (docs/controller.md).
   double measurement_filter_gain = 0.05;
+  /// Delay the controller predicts across, in s: how old a measurement is
+  /// when it arrives plus how long a command takes to reach the actuators.
+  /// Each step carries the (filtered) measured state forward by this long
+  /// with the kinematic model and the commands it sent over that time, and
+  /// decides for where the vehicle will be when its command acts (a Smith
+  /// predictor). The measured speed stays as it is: stops and gear changes
+  /// are still judged on it. 0, the default, uses the measurement as it is.
+  /// In [0, 1] s; with control periods under 1 ms only the last 1000
+  /// commands are kept (docs/latency.md).
+  double latency_compensation_s = 0.0;
 
   /// Empty when usable, else "field: reason" for the first bad field.
   std::string validate() const;
@@ -89,6 +100,16 @@ class TrackingController : public Controller {
   TrackingController& operator=(const TrackingController&) = delete;
   void reset(const Measurement& m) override;
   Command step(const Measurement& m) noexcept final;
+
+  /// m carried forward across TrackingParams::latency_compensation_s with
+  /// the commands step() returned before m.time_s (m itself when the latency
+  /// is 0). Its pose, articulation and steering are predicted; time and
+  /// speed stay m's. The command active when the span starts is the last one
+  /// sent at or before it (before the first, the steering at reset and no
+  /// speed; after a step back in time, which forgets the commands sent
+  /// after it, the span starts at the first command sent since). m must be
+  /// finite. Allocation-free.
+  Measurement across_latency(const Measurement& m) const noexcept;
 
   const VehicleGeometry& geometry() const { return g_; }
   const TrackingParams& tracking_params() const { return params_; }
@@ -122,6 +143,10 @@ class TrackingController : public Controller {
   }
 
  private:
+  Command decide(const Measurement& raw) noexcept;
+  /// Keeps c, sent at time_s, for across_latency(); a step back in time
+  /// forgets the commands sent after it.
+  void remember(double time_s, const Command& c) noexcept;
   Command safe_stop(ControlStatus why, const Measurement& m);
   /// Fills what every command reports of the progress: the given path's
   /// segment index (the retry legs lie on its final segment) and the retries.
@@ -159,6 +184,14 @@ class TrackingController : public Controller {
   double last_steer_rad_ = 0.0;
   double last_time_s_ = 0.0;
   double last_speed_command_mps_ = 0.0;
+  // The commands sent within the latency, oldest first from sent_first_, in
+  // a ring allocated at construction (empty when the latency is 0).
+  struct Sent {
+    double time_s, steer_rad, speed_mps;
+  };
+  std::vector<Sent> sent_;
+  std::size_t sent_first_ = 0, sent_count_ = 0;
+  const Sent& sent(std::size_t k) const { return sent_[(sent_first_ + k) % sent_.size()]; }
 };
 
 }  // namespace hitchpilot
