@@ -844,16 +844,30 @@ TEST(Latency, CompensatedDelaysOnTheKinematicPlantDriveAsWithoutThem) {
   }
 }
 
-TEST(Latency, ZeroUsesTheMeasurementAsItIs) {
-  const Scenario sc = delayed(docking_scenario(), 0.1, 0.1, 0.0);
-  Scenario unset = sc;
-  unset.predictive.tracking = TrackingParams{};
-  const RunResult a = run_scenario(sc), b = run_scenario(unset);
-  ASSERT_EQ(a.trace.size(), b.trace.size());
-  for (std::size_t i = 0; i < a.trace.size(); ++i) ASSERT_EQ(a.trace[i].steer_command_rad, b.trace[i].steer_command_rad) << i;
+TEST(Latency, ZeroCarriesNothing) {
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveTrailerController c(sc.vehicle, path, PredictiveParams{});
+  KinematicPlant plant(sc.vehicle, {});
+  plant.reset(initial_state(sc), 0.0, 0.0);
+  c.reset({0.0, plant.state(), 0.0, 0.0});
+  for (int k = 0; k < 500; ++k) {
+    const Measurement m{k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()};
+    const Command cmd = c.step(m);
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+    // Any measurement, not only the one just stepped on.
+    Measurement other = m;
+    other.state.x_m += 1.0, other.state.articulation_rad += 0.1, other.steer_rad = 0.2, other.time_s += 0.5;
+    const Measurement same = c.across_latency(other);
+    ASSERT_EQ(same.state.x_m, other.state.x_m);
+    ASSERT_EQ(same.state.y_m, other.state.y_m);
+    ASSERT_EQ(same.state.heading_rad, other.state.heading_rad);
+    ASSERT_EQ(same.state.articulation_rad, other.state.articulation_rad);
+    ASSERT_EQ(same.steer_rad, other.steer_rad);
+  }
 }
 
-TEST(Latency, StepStaysAllocationFreeAndForgetsCommandsAfterAStepBackInTime) {
+TEST(Latency, StepStaysAllocationFreeAndABackStepHoldsTheLastCommand) {
   const Scenario sc = docking_scenario();
   const Path path(sc.path);
   PredictiveParams p;
@@ -862,19 +876,73 @@ TEST(Latency, StepStaysAllocationFreeAndForgetsCommandsAfterAStepBackInTime) {
   KinematicPlant plant(sc.vehicle, {});
   plant.reset(initial_state(sc), 0.0, 0.0);
   c.reset({0.0, plant.state(), 0.0, 0.0});
+  Command last;
   const long before = g_allocations.load();
-  for (int k = 0; k < 1500; ++k) {
-    const Command cmd = c.step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
-    ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps));
-    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  for (int k = 0; k <= 1500; ++k) {
+    last = c.step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+    ASSERT_TRUE(std::isfinite(last.steer_rad) && std::isfinite(last.speed_mps));
+    plant.advance({last.steer_rad, last.speed_mps}, 0.02);
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
-  // Back at t = 1 s: the commands sent after it are not the past.
-  const Measurement earlier{1.0, plant.state(), plant.speed_mps(), plant.steer_rad()};
-  (void)c.step(earlier);
-  const Measurement carried = c.across_latency({1.0, plant.state(), plant.speed_mps(), plant.steer_rad()});
-  EXPECT_EQ(carried.state.x_m, earlier.state.x_m);
-  EXPECT_EQ(carried.steer_rad, earlier.steer_rad);
+  ASSERT_GT(std::abs(last.speed_mps), 0.5);
+  // Back at t = 1 s, the commands sent before it are gone (the ring keeps
+  // one latency's worth): the span is carried with the last command sent,
+  // as the plant moves when it is held.
+  const Measurement back{1.0, plant.state(), plant.speed_mps(), plant.steer_rad()};
+  const Command held = c.step(back);
+  Measurement later = back;
+  later.time_s = 1.0 + 1e-9;  // the command of the back step adds no span
+  const Measurement carried = c.across_latency(later);
+  KinematicPlant reference(sc.vehicle, {});
+  reference.reset(back.state, back.steer_rad, back.speed_mps);
+  reference.advance({last.steer_rad, last.speed_mps}, 0.3);
+  EXPECT_LT(std::hypot(carried.state.x_m - reference.state().x_m, carried.state.y_m - reference.state().y_m), 2e-3);
+  EXPECT_NEAR(carried.state.articulation_rad, reference.state().articulation_rad, 1e-3);
+  // Driven on from there, the commands kept are the new ones: the state
+  // measured 0.3 s ago, carried, is again the state now.
+  plant.advance({held.steer_rad, held.speed_mps}, 0.02);
+  std::vector<Measurement> seen;
+  seen.reserve(60);
+  for (int k = 1; k <= 60; ++k) {
+    seen.push_back({1.0 + k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+    const Command cmd = c.step(seen.back());
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  Measurement old = seen[seen.size() - 15];  // taken 0.3 s before the plant state now
+  old.time_s = 1.0 + 61 * 0.02;
+  const Measurement now = c.across_latency(old);
+  // (2 um measured; 1.7 mm if the back step kept the later commands)
+  EXPECT_LT(std::hypot(now.state.x_m - plant.state().x_m, now.state.y_m - plant.state().y_m), 2e-4);
+}
+
+TEST(Latency, ANonFiniteTimeIsNotKeptAmongTheCommands) {
+  // A measurement with a NaN time gets a safe stop and leaves the commands
+  // kept as they were: the prediction right after it is the one of a
+  // controller that never saw it.
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveParams p;
+  p.tracking.latency_compensation_s = 0.2;
+  PredictiveTrailerController glitched(sc.vehicle, path, p), clean(sc.vehicle, path, p);
+  KinematicPlant plant(sc.vehicle, {});
+  plant.reset(initial_state(sc), 0.0, 0.0);
+  glitched.reset({0.0, plant.state(), 0.0, 0.0});
+  clean.reset({0.0, plant.state(), 0.0, 0.0});
+  Measurement m;
+  for (int k = 0; k < 200; ++k) {
+    m = {k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()};
+    const Command cmd = clean.step(m);
+    (void)glitched.step(m);
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  Measurement bad = m;
+  bad.time_s = std::nan("");
+  EXPECT_EQ(glitched.step(bad).status, ControlStatus::kInvalidMeasurement);
+  const Measurement next{m.time_s + 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()};
+  const Measurement a = glitched.across_latency(next), b = clean.across_latency(next);
+  EXPECT_EQ(a.state.x_m, b.state.x_m);
+  EXPECT_EQ(a.state.articulation_rad, b.state.articulation_rad);
+  EXPECT_EQ(a.steer_rad, b.steer_rad);
 }
 
 TEST(Latency, RefusesALatencyOutsideZeroToOneSecond) {

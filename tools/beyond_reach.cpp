@@ -104,8 +104,9 @@ Case draw(std::mt19937_64& rng, int index, const std::string& plant) {
 
 struct Outcome {
   bool reached = false, jackknifed = false;
-  int corrections = 0;
-  double rms_m = 0.0;
+  int corrections = 0, retries = 0;
+  double rms_m = 0.0, end_distance_m = 0.0;
+  std::string end_reason;
 };
 
 }  // namespace
@@ -159,7 +160,8 @@ int main(int argc, char** argv) {
       if (var.compensate_latency)
         sc.predictive.tracking.latency_compensation_s = sc.measurement.delay_s + sc.measurement.actuation_delay_s;
       const RunSummary s = run_scenario(sc).summary;
-      out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.lateral_error.rms};
+      out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.end_retries, s.lateral_error.rms, s.end_distance_m,
+                   s.end_reason};
     }
   };
   std::vector<std::thread> pool;
@@ -194,6 +196,32 @@ int main(int argc, char** argv) {
       std::printf("| %s | %s | %zu | %d | %d | %d | %.1f / %.1f / %.1f | %.1f |\n", which, variants[v].name, driven,
                   reached, jackknifes, corrected, q.p50, q.p90, q.p99, mean);
     }
+  }
+
+  // The turns behind the "reached the end" column, so each can be rerun
+  // from its description.
+  std::printf("\nTurns that missed the end under some variant (case: its index in the draw; each variant in the "
+              "order of the table above: `end`, or why the run ended, the distance from the end point and the end "
+              "retries):\n\n| case | L1 / L2 / hitch (m) | gear, speed (m/s) | delays sensing + actuation (s) |");
+  for (std::size_t v = 0; v < variants.size(); ++v) std::printf(" %zu |", v + 1);
+  std::printf("\n|---|---|---|---|");
+  for (std::size_t v = 0; v < variants.size(); ++v) std::printf("---|");
+  std::printf("\n");
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    if (!scenarios[i]) continue;
+    bool missed = false;
+    for (std::size_t v = 0; v < variants.size(); ++v) missed |= !out[v][i].reached;
+    if (!missed) continue;
+    const Scenario& sc = *scenarios[i];
+    std::printf("| %zu | %.2f / %.2f / %.2f | %s, %.2f | %.2f + %.2f |", i, sc.vehicle.tractor_wheelbase_m,
+                sc.vehicle.trailer_wheelbase_m, sc.vehicle.hitch_offset_m, cases[i].backward ? "backward" : "forward",
+                sc.speed_mps, sc.measurement.delay_s, sc.measurement.actuation_delay_s);
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const Outcome& o = out[v][i];
+      if (o.reached) std::printf(" end |");
+      else std::printf(" %s, %.2f m, %d retries |", o.end_reason.c_str(), o.end_distance_m, o.retries);
+    }
+    std::printf("\n");
   }
   return 0;
 }

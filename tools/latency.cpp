@@ -21,8 +21,10 @@ using namespace hitchpilot;
 namespace {
 
 const std::vector<std::string> kControllers = {"lombard2026", "pure-pursuit-trailer", "stanley-trailer", "nmpc"};
-const std::vector<std::string> kScenarios = {"docking",          "line-backward",           "circle-backward",
-                                             "semi-trailer-dock", "short-trailer-lane-change", "cusps-farm-trailer"};
+// Every shipped scenario, those that reverse first.
+const std::vector<std::string> kScenarios = {
+    "docking",           "line-backward",      "circle-backward",      "semi-trailer-dock", "short-trailer-lane-change",
+    "cusps-farm-trailer", "docking-trailer-rear", "line-forward",        "circle-forward"};
 
 std::string cell(const RunSummary& s) {
   char buf[96];

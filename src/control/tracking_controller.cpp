@@ -82,7 +82,9 @@ constexpr double kMaxSettleWindows = 4.0;
 // and spread then see.
 constexpr double kSettleExitSpeedMps = 0.01;
 // The shortest control period whose commands across_latency() keeps in full.
-constexpr double kMinLatencyPeriodS = 1e-3;
+// The scenario reader's shortest control_period: any period a scenario can
+// ask for keeps the whole latency's commands.
+constexpr double kMinLatencyPeriodS = 1e-4;
 // Longest step of the prediction across the latency: at 2 m/s and a 5 m
 // radius, RK4 over 20 ms is exact to well under a millimetre.
 constexpr double kMaxLatencyStepS = 0.02;
@@ -136,18 +138,28 @@ void TrackingController::reset(const Measurement& m) {
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
   last_speed_command_mps_ = 0.0;
-  // Before the first command: the steering it starts with, standing.
+  // Before the first command: the steering and the speed it starts with.
   sent_first_ = sent_count_ = 0;
   if (!sent_.empty()) {
-    sent_[0] = {std::numeric_limits<double>::lowest(), last_steer_rad_, 0.0};
+    sent_[0] = {std::numeric_limits<double>::lowest(), last_steer_rad_, std::isfinite(m.speed_mps) ? m.speed_mps : 0.0};
     sent_count_ = 1;
   }
   on_reset(m, progress_);
 }
 
+void TrackingController::rewind(double time_s) noexcept {
+  // Time went back (a replayed log, a clock reset): what was sent before the
+  // new time is not known any more (the ring keeps one latency's worth), so
+  // the history starts again as at reset, with the last command sent
+  // standing in for the whole span.
+  if (sent_count_ == 0 || !(sent(sent_count_ - 1).time_s > time_s)) return;
+  const Sent last = sent(sent_count_ - 1);
+  sent_first_ = 0;
+  sent_[0] = {std::numeric_limits<double>::lowest(), last.steer_rad, last.speed_mps};
+  sent_count_ = 1;
+}
+
 void TrackingController::remember(double time_s, const Command& c) noexcept {
-  if (sent_.empty()) return;
-  if (sent_count_ > 0 && time_s < sent(sent_count_ - 1).time_s) sent_count_ = 0;
   // What no later span needs: all but the last command sent at or before
   // the latency's start.
   const double span_start_s = time_s - params_.latency_compensation_s;
@@ -174,11 +186,10 @@ Measurement TrackingController::across_latency(const Measurement& m) const noexc
   Measurement out = m;
   VehicleState& s = out.state;
   double steer = m.steer_rad, speed = m.speed_mps, time_s = start_s;
+  // When the ring has dropped commands still within the span (periods below
+  // kMinLatencyPeriodS), the oldest kept stands in for them.
   for (; k < sent_count_; ++k) {
     const Sent& c = sent(k);
-    // Before the first command known (a step back in time forgot the
-    // earlier ones) nothing is predicted.
-    time_s = std::max(time_s, c.time_s);
     const double until_s = k + 1 < sent_count_ ? std::min(sent(k + 1).time_s, m.time_s) : m.time_s;
     if (!(until_s > time_s)) continue;
     const int n = static_cast<int>(std::ceil((until_s - time_s) / kMaxLatencyStepS));
@@ -209,8 +220,12 @@ Command TrackingController::safe_stop(ControlStatus why, const Measurement&) {
 }
 
 Command TrackingController::step(const Measurement& raw) noexcept {
+  // A non-finite time is refused by decide(); it has no place among the
+  // commands' times either.
+  const bool timed = !sent_.empty() && std::isfinite(raw.time_s);
+  if (timed) rewind(raw.time_s);
   const Command c = decide(raw);
-  remember(raw.time_s, c);
+  if (timed) remember(raw.time_s, c);
   return c;
 }
 

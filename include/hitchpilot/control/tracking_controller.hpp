@@ -80,8 +80,9 @@ struct TrackingParams {
   /// decides for where the vehicle will be when its command acts (a Smith
   /// predictor). The measured speed stays as it is: stops and gear changes
   /// are still judged on it. 0, the default, uses the measurement as it is.
-  /// In [0, 1] s; with control periods under 1 ms only the last 1000
-  /// commands are kept (docs/latency.md).
+  /// In [0, 1] s. The commands are kept for control periods down to 0.1 ms
+  /// (the scenario reader's shortest); at shorter ones the oldest kept
+  /// stands in for those dropped (docs/latency.md).
   double latency_compensation_s = 0.0;
 
   /// Empty when usable, else "field: reason" for the first bad field.
@@ -105,9 +106,9 @@ class TrackingController : public Controller {
   /// the commands step() returned before m.time_s (m itself when the latency
   /// is 0). Its pose, articulation and steering are predicted; time and
   /// speed stay m's. The command active when the span starts is the last one
-  /// sent at or before it (before the first, the steering at reset and no
-  /// speed; after a step back in time, which forgets the commands sent
-  /// after it, the span starts at the first command sent since). m must be
+  /// sent at or before it (before the first, the steering and the speed
+  /// measured at reset). A step() back in time starts the commands kept
+  /// again, with the last one sent standing in for the whole span. m must be
   /// finite. Allocation-free.
   Measurement across_latency(const Measurement& m) const noexcept;
 
@@ -144,8 +145,9 @@ class TrackingController : public Controller {
 
  private:
   Command decide(const Measurement& raw) noexcept;
-  /// Keeps c, sent at time_s, for across_latency(); a step back in time
-  /// forgets the commands sent after it.
+  /// On a step back in time to time_s, keeps only the last command sent.
+  void rewind(double time_s) noexcept;
+  /// Keeps c, sent at time_s, for across_latency().
   void remember(double time_s, const Command& c) noexcept;
   Command safe_stop(ControlStatus why, const Measurement& m);
   /// Fills what every command reports of the progress: the given path's
