@@ -837,6 +837,8 @@ TEST(Latency, CompensatedDelaysOnTheKinematicPlantDriveAsWithoutThem) {
     const std::size_t shift = 5;  // the actuation delay in 20 ms periods
     const double gap_m = largest_gap_m(clean, compensated, shift);
     const double uncompensated_gap_m = largest_gap_m(clean, uncompensated, shift);
+    std::printf("%s: largest gap to the delay-free run %.1f mm compensated, %.1f mm uncompensated\n",
+                base.name.c_str(), 1000.0 * gap_m, 1000.0 * uncompensated_gap_m);
     EXPECT_LT(gap_m, 0.002) << base.name;
     EXPECT_GT(uncompensated_gap_m, 5.0 * gap_m) << base.name;
     // The end is judged on measurements, which arrive a sensing delay late.
@@ -911,8 +913,10 @@ TEST(Latency, StepStaysAllocationFreeAndABackStepHoldsTheLastCommand) {
   Measurement old = seen[seen.size() - 15];  // taken 0.3 s before the plant state now
   old.time_s = 1.0 + 61 * 0.02;
   const Measurement now = c.across_latency(old);
-  // (2 um measured; 1.7 mm if the back step kept the later commands)
-  EXPECT_LT(std::hypot(now.state.x_m - plant.state().x_m, now.state.y_m - plant.state().y_m), 2e-4);
+  // (1.7 mm when the back step was made to keep the later commands)
+  const double miss_m = std::hypot(now.state.x_m - plant.state().x_m, now.state.y_m - plant.state().y_m);
+  std::printf("carried after the back step: %.1f um from the plant\n", 1e6 * miss_m);
+  EXPECT_LT(miss_m, 2e-4);
 }
 
 TEST(Latency, ANonFiniteTimeIsNotKeptAmongTheCommands) {

@@ -81,9 +81,8 @@ constexpr double kMaxSettleWindows = 4.0;
 // it lets a stop drift at most a few centimetres, which the window's mean
 // and spread then see.
 constexpr double kSettleExitSpeedMps = 0.01;
-// The shortest control period whose commands across_latency() keeps in full.
-// The scenario reader's shortest control_period: any period a scenario can
-// ask for keeps the whole latency's commands.
+// The shortest control period whose commands across_latency() keeps in full:
+// the scenario reader's shortest control_period.
 constexpr double kMinLatencyPeriodS = 1e-4;
 // Longest step of the prediction across the latency: at 2 m/s and a 5 m
 // radius, RK4 over 20 ms is exact to well under a millimetre.
