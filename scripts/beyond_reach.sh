@@ -4,9 +4,31 @@
 # steering fed forward and without it (about twelve minutes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/build.sh --target beyond_reach >/dev/null
+scripts/build.sh --target beyond_reach --target hitchpilot >/dev/null
 tmp=$(mktemp)
-trap 'rm -f "$tmp"' EXIT
+work=$(mktemp -d)
+trap 'rm -rf "$tmp" "$work"' EXIT
+
+# One listed case rerun with `hitchpilot run`, as drawn or with one change
+# (a Python expression on the scenario file's dict `s`): one table row.
+examine() {
+  local seed=$1 plant=$2 index=$3 label=$4 change=$5
+  build/beyond_reach 150 "$seed" "$plant" --case "$index" >"$work/case.json"
+  python3 - "$work/case.json" "$change" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+exec(sys.argv[2])
+json.dump(s, open(sys.argv[1], "w"), indent=2)
+PY
+  build/hitchpilot run "$work/case.json" --out "$work/run" --quiet
+  python3 - "$work/run/summary.json" "$index" "$label" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+outcome = "end" if r["reached_end"] else r["end_reason"]
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {outcome} | {r['end_distance']:.2f} | {r['end_retries']} | "
+      f"{r['corrections']} | {1000 * r['lateral_error']['rms']:.1f} | {r['sim_time']:.1f} |")
+PY
+}
 {
   echo "# Turns beyond reach: the plan's steering fed forward"
   echo
@@ -28,6 +50,29 @@ trap 'rm -f "$tmp"' EXIT
   echo "## Dynamic plant"
   echo
   build/beyond_reach 150 2 dynamic
+  echo
+  echo "### Two of those turns examined"
+  echo
+  echo "Each rerun from its file (\`build/beyond_reach 150 2 dynamic --case I > case.json\`, then"
+  echo "\`hitchpilot run case.json\`), as drawn or with one change:"
+  echo
+  echo "| case | run | outcome | from the end (m) | end retries | corrections | lateral rms (mm) | sim time (s) |"
+  echo "|---|---|---|---|---|---|---|---|"
+  examine 2 dynamic 39 "as drawn" ""
+  examine 2 dynamic 39 "kinematic plant, no noise or delay" "s['plant'] = 'kinematic'; s.pop('measurement')"
+  examine 2 dynamic 39 "\`max_desired_articulation\` 0.35" "s['controller'] = {'max_desired_articulation': 0.35}"
+  examine 2 dynamic 132 "as drawn" ""
+  examine 2 dynamic 132 "60 s longer" "s['duration'] += 60"
+  echo
+  echo "Case 39 misses its end for a reason that is not the plant's, the noise's or the delays': its quarter"
+  echo "turn of 7.0 m radius (0.173 1/m at its sharpest on the spline), followed by 12.5 m of straight, is"
+  echo "beyond what the rig follows at the controller's articulation limit. That limit"
+  echo "(\`max_desired_articulation\`, 0.273 rad here, from the reverse reserve) holds a trailer radius of"
+  echo "14.0 m (0.0714 1/m), and the final straight is too short to come back from the wider turn."
+  echo "\`hitchpilot validate\` warns about that curvature, and \`hitchpilot params\` shows the plan leaving the"
+  echo "path by up to 1.85 m. A higher limit reaches the end, at the cost of the margin reversing keeps against"
+  echo "a jackknife. Case 132 misses its end by its duration only: two corrections and two end retries used up"
+  echo "the drawn duration while it crept the last centimetres toward the end."
   echo
   echo "## The rate share (kinematic plant, a third seed)"
   echo

@@ -233,3 +233,136 @@ TEST(Cli, HelpAndVersionExitZero) {
   EXPECT_EQ(version.status, 0);
   EXPECT_NE(version.out.find("hitchpilot"), std::string::npos) << version.out;
 }
+
+TEST(Cli, AScenarioFromAPipeIsCopiedWhole) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  // Read once: a pipe cannot be read a second time for the copy.
+  const CliResult r = hitchpilot::test::run_program(
+      "/bin/sh",
+      {"-c", "cat " + hitchpilot::test::shell_quote(scenario.string()) + " | " +
+                 hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run /dev/stdin -q --out " +
+                 hitchpilot::test::shell_quote(out.string())},
+      tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_text(out / "scenario.json"), kGoodScenario);
+  EXPECT_TRUE(fs::exists(out / "trace.csv"));
+}
+
+TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
+  TempDir tmp;
+  // Barely moving for 3000 s: a trace of tens of MB, so the write lasts long enough to be caught.
+  const fs::path scenario = write_file(
+      tmp.path(), "long.json",
+      with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 3000.0"));
+  const fs::path out = tmp.path() / "out";
+  const std::string q_out = hitchpilot::test::shell_quote(out.string());
+  // SIGTERM, not SIGINT: a shell's background job ignores SIGINT, and an
+  // ignored signal stays ignored.
+  const std::string script = hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run " +
+                             hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out +
+                             " & pid=$!\n"
+                             "seen=0\n"
+                             "while kill -0 $pid 2>/dev/null; do\n"
+                             "  if ls " + q_out + "/*.tmp.* >/dev/null 2>&1; then seen=1; kill -TERM $pid; break; fi\n"
+                             "done\n"
+                             "wait $pid; echo \"status=$? seen=$seen\"\n";
+  const CliResult r = hitchpilot::test::run_program("/bin/sh", {"-c", script}, tmp.path());
+  if (r.out.find("seen=0") != std::string::npos) GTEST_SKIP() << "the run finished before its write was seen";
+  EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;  // 128 + SIGTERM
+  for (const auto& e : fs::directory_iterator(out)) ADD_FAILURE() << "left behind: " << e.path();
+}
+
+TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  for (const char* own : {"trace.csv", "summary.json", "scenario.json"}) {
+    const CliResult r = run_cli({"run", scenario.string(), "--out", out.string(), "--report", (out / own).string()},
+                                tmp.path());
+    EXPECT_EQ(r.status, 2) << own;
+    EXPECT_NE(r.err.find("is the run's own " + std::string(own)), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << own;
+  }
+  const fs::path blocker = write_file(tmp.path(), "afile", "x");
+  const CliResult under = run_cli(
+      {"run", scenario.string(), "--out", out.string(), "--report", (blocker / "r.html").string()}, tmp.path());
+  EXPECT_EQ(under.status, 1);
+  EXPECT_NE(under.err.find("is not a folder"), std::string::npos) << under.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, AnEmptyOverrideIsRefusedNotIgnored) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  for (const char* option : {"--controller", "--plant"}) {
+    const CliResult r = run_cli({"run", scenario.string(), "--out", out.string(), option, ""}, tmp.path());
+    EXPECT_EQ(r.status, 2) << option;
+    EXPECT_NE(r.err.find(std::string(option) + ": unknown"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+TEST(Cli, AnOverrideNamesTheDerivedParameterItCannotUse) {
+  TempDir tmp;
+  // So slow a steering that the NMPC's derived horizon exceeds its limit.
+  const fs::path scenario = write_file(
+      tmp.path(), "slow.json",
+      with(with(kGoodScenario, "\"max_steer_rate\": 0.698", "\"max_steer_rate\": 0.01"), "\"speed\": 1.0",
+           "\"speed\": 5.0"));
+  const fs::path out = tmp.path() / "out";
+  const CliResult run = run_cli({"run", scenario.string(), "--out", out.string(), "--controller", "nmpc"}, tmp.path());
+  EXPECT_EQ(run.status, 2);
+  EXPECT_NE(run.err.find(scenario.string() + ": controller.nmpc.horizon: "), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("(with --controller nmpc)"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(out));
+  const CliResult params = run_cli({"params", scenario.string(), "--nmpc"}, tmp.path());
+  EXPECT_EQ(params.status, 2);
+  EXPECT_NE(params.err.find(scenario.string() + ": controller.nmpc.horizon: "), std::string::npos) << params.err;
+  const CliResult compare =
+      run_cli({"compare", scenario.string(), "-c", "lombard2026,nmpc", "--out", out.string()}, tmp.path());
+  EXPECT_EQ(compare.status, 2);
+  EXPECT_NE(compare.err.find(scenario.string() + ": controller.nmpc.horizon: "), std::string::npos) << compare.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const std::string spec = (fs::path(HITCHPILOT_SOURCE_DIR) / "sweeps" / "smoke.json").string();
+  const fs::path blocker = write_file(tmp.path(), "afile", "x");
+  const std::vector<std::vector<std::string>> commands = {
+      {"run", scenario.string()}, {"compare", scenario.string()}, {"sweep", spec}, {"merge", tmp.path().string()}};
+  for (const auto& command : commands) {
+    std::vector<std::string> args = command;
+    args.insert(args.end(), {"--out", ""});
+    const CliResult empty = run_cli(args, tmp.path());
+    EXPECT_EQ(empty.status, 2) << command[0];
+    EXPECT_NE(empty.err.find("--out: must not be empty"), std::string::npos) << command[0] << ": " << empty.err;
+    args.back() = (blocker / "sub").string();
+    const CliResult blocked = run_cli(args, tmp.path());
+    EXPECT_EQ(blocked.status, 1) << command[0];
+    EXPECT_NE(blocked.err.find(blocker.string() + " is not a folder"), std::string::npos)
+        << command[0] << ": " << blocked.err;
+  }
+  const CliResult none = run_cli({"compare", scenario.string(), "-c", ",,", "--out", (tmp.path() / "c").string()},
+                                 tmp.path());
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.err.find("names no controller"), std::string::npos) << none.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "c"));
+}
+
+TEST(Cli, AControlCharacterInANameNeverReachesTheTerminal) {
+  TempDir tmp;
+  const fs::path scenario =
+      write_file(tmp.path(), "esc.json", with(kGoodScenario, "\"cli-line\"", "\"cli\\u001b[2Jline\""));
+  const CliResult v = run_cli({"validate", scenario.string()}, tmp.path());
+  ASSERT_EQ(v.status, 0) << v.err;
+  EXPECT_EQ(v.out.find('\x1b'), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find("cli\\x1b[2Jline"), std::string::npos) << v.out;
+  const CliResult r = run_cli({"run", scenario.string(), "--out", (tmp.path() / "o").string()}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
+}

@@ -196,3 +196,45 @@ TEST(SweepCliInput, RunsOverrideRunsFewerSamples) {
   EXPECT_NE(read_text(tmp.path() / "o" / "spec.json").find("\"runs\": 3"), std::string::npos);
   EXPECT_NE(r.out.find("lombard2026"), std::string::npos) << r.out;
 }
+
+TEST(SweepCliInput, DurationAndLengthBeyondWhatAReplayFileHoldsAreRefused) {
+  TempDir tmp;
+  const std::string smoke = read_text(kSmoke);
+  // The spec with one more top-level field, or one range replaced.
+  auto with_field = [&](const std::string& field) {
+    std::string spec = smoke;
+    return spec.insert(spec.find_last_not_of(" \n", spec.rfind('}') - 1) + 1, ",\n  " + field);
+  };
+  auto with_range = [&](const std::string& from, const std::string& to) {
+    std::string spec = smoke;
+    return spec.replace(spec.find(from), from.size(), to);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {with_field("\"duration\": {\"factor\": 1e300}"), "duration.factor: must be at most 100"},
+      {with_field("\"duration\": {\"per_stop\": 1e9}"), "duration.per_stop: must be at most 3600 s"},
+      {with_range("\"segment_length\": [10, 15]", "\"segment_length\": [15, 100000]"),
+       "paths.segment_length: must be at most 1000 m"}};
+  for (const auto& [spec, message] : cases) {
+    const fs::path file = tmp.path() / "spec.json";
+    std::ofstream(file) << spec;
+    const CliResult r = cli({"sweep", file.string(), "--out", (tmp.path() / "o").string()}, tmp.path());
+    EXPECT_EQ(r.status, 2) << message << ": " << r.err;
+    EXPECT_NE(r.err.find(file.string() + ": " + message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(tmp.path() / "o"));
+  }
+  const CliResult zero = cli({"sweep", kSmoke.string(), "--out", (tmp.path() / "o").string(), "--runs", "0"}, tmp.path());
+  EXPECT_EQ(zero.status, 2);
+  EXPECT_NE(zero.err.find("must be a whole number >= 1, got \"0\""), std::string::npos) << zero.err;
+}
+
+TEST(SweepCliInput, OnlyAnEarlierSweepsCaseFilesAreRemovedFromWorst) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "o";
+  fs::create_directories(out / "worst");
+  std::ofstream(out / "worst" / "mynotes.json") << "{}";
+  std::ofstream(out / "worst" / "99999-lombard2026-kinematic.json") << "{}";
+  const CliResult r = cli({"sweep", kSmoke.string(), "--out", out.string(), "--runs", "3", "-q"}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "worst" / "mynotes.json"));
+  EXPECT_FALSE(fs::exists(out / "worst" / "99999-lombard2026-kinematic.json"));
+}

@@ -595,3 +595,101 @@ TEST(ScenarioDisturbances, EachBoundIsRefusedAtItsField) {
   for (int i = 0; i < 1001; ++i) many += std::string(i ? "," : "") + R"({"t": 1, "lateral_push": 0.1})";
   EXPECT_EQ(parse(scenario_with_path(straight_knots(3), ", " + many + "]")).field, "disturbances");
 }
+
+// --- API calls: a Scenario filled in code, not read from a file ------------------------
+
+namespace {
+
+// The message of the std::invalid_argument `make` throws, or "" when it does not.
+std::string refusal(const std::function<void()>& make) {
+  try {
+    make();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+hitchpilot::Scenario api_scenario() {
+  hitchpilot::Scenario sc;
+  sc.path = {{hitchpilot::Direction::kBackward, {{0, 0, 0, 0}, {-15, 0, 0, 0}}}};
+  sc.duration_s = 30.0;
+  return sc;
+}
+
+}  // namespace
+
+TEST(HostileApi, ABadGeometryIsNamedByEveryControllerAndPlant) {
+  // Each field is named itself, not a parameter derived from it.
+  const std::vector<std::pair<std::function<void(hitchpilot::VehicleGeometry&)>, std::string>> cases = {
+      {[](auto& g) { g.tractor_wheelbase_m = 0.0; }, "tractor_wheelbase: "},
+      {[](auto& g) { g.max_steer_rate_radps = 0.0; }, "max_steer_rate: "},
+      {[](auto& g) { g.max_steer_rad = std::nan(""); }, "max_steer: "},
+      {[](auto& g) { g.trailer_wheelbase_m = -6.3; }, "trailer_wheelbase: "}};
+  for (const auto& [spoil, field] : cases) {
+    hitchpilot::Scenario sc = api_scenario();
+    spoil(sc.vehicle);
+    const hitchpilot::Path path(sc.path);
+    for (const std::string& c : hitchpilot::controller_names())
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_controller(sc, path, c); }).rfind(field, 0), 0u)
+          << c << ": " << refusal([&] { (void)hitchpilot::make_controller(sc, path, c); });
+    for (const std::string& p : hitchpilot::plant_names())
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_plant(sc, p); }).rfind(field, 0), 0u)
+          << p << ": " << refusal([&] { (void)hitchpilot::make_plant(sc, p); });
+  }
+}
+
+TEST(HostileApi, PlantSettingsOutOfRangeAreRefusedByEveryPlant) {
+  const double nan = std::nan("");
+  for (const std::string& p : hitchpilot::plant_names()) {
+    for (double step : {0.0, -0.002, nan}) {
+      hitchpilot::Scenario sc = api_scenario();
+      sc.kinematic.step_s = step;
+      sc.dynamic.step_s = step;
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_plant(sc, p); }), "step: must be > 0") << p << " " << step;
+    }
+    for (double accel : {-1.0, 0.0, nan}) {
+      hitchpilot::Scenario sc = api_scenario();
+      sc.kinematic.max_accel_mps2 = accel;
+      sc.dynamic.max_accel_mps2 = accel;
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_plant(sc, p); }), "max_accel: must be > 0") << p << " " << accel;
+    }
+  }
+}
+
+TEST(HostileApi, TheCascadesCheckTheirOwnParameters) {
+  const hitchpilot::Scenario base = api_scenario();
+  const hitchpilot::Path path(base.path);
+  for (double gain : {std::nan(""), -5.0, 0.0}) {
+    hitchpilot::Scenario sc = base;
+    sc.baseline.stanley_trailer_gain_per_s = gain;
+    EXPECT_EQ(refusal([&] { (void)hitchpilot::make_controller(sc, path, "stanley-trailer"); }).rfind("stanley_trailer_gain: ", 0), 0u)
+        << gain;
+  }
+  for (double limit : {std::nan(""), -0.5, 0.0, 3.0}) {
+    hitchpilot::Scenario sc = base;
+    sc.baseline.max_reference_articulation_rad = limit;
+    for (const char* c : {"pure-pursuit-trailer", "stanley-trailer"})
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_controller(sc, path, c); }).rfind("max_reference_articulation: ", 0), 0u)
+          << c << " " << limit;
+  }
+}
+
+TEST(HostileApi, AnIpoptPrintLevelOutsideItsRangeIsRefused) {
+  hitchpilot::Scenario sc = api_scenario();
+  const hitchpilot::Path path(sc.path);
+  for (int level : {-1, 13, 99}) {
+    sc.nmpc.solver.print_level = level;
+    EXPECT_EQ(refusal([&] { (void)hitchpilot::make_controller(sc, path, "nmpc"); }).rfind("solver.print_level: ", 0), 0u)
+        << level;
+  }
+}
+
+TEST(HostileApi, ARunNeedsAPositiveControlPeriod) {
+  for (double period : {0.0, -0.02, std::nan("")}) {
+    hitchpilot::Scenario sc = api_scenario();
+    sc.control_period_s = period;
+    // The NMPC checks its period when built; the loop checks it for every controller.
+    EXPECT_EQ(refusal([&] { (void)hitchpilot::run_scenario(sc, "stanley"); }), "control_period: must be > 0") << period;
+  }
+}

@@ -428,6 +428,78 @@ TEST(PlotFigures, WithoutGnuplotSaysWhatToInstallAndLeavesNothing) {
   EXPECT_TRUE(fs::is_empty(figures));
 }
 
+TEST(PlotFigures, TextFromTheUserCannotRunGnuplotCommands) {
+  TempDir tmp;
+  const fs::path witness = tmp.path() / "pwned";
+  // A newline ends a gnuplot string and starts a command: in the scenario's
+  // name (drawn in the default title), in --title and in --label.
+  const std::string command = "\nsystem \"touch " + witness.string() + "\"\n#";
+  std::string scenario = kShortScenario;
+  scenario.replace(scenario.find("\"report-bend\""), 13, nlohmann::json("x'" + command).dump());
+  const fs::path dir = tmp.path() / "run";
+  make_run(scenario, dir);
+  EXPECT_EQ(run_cli({"plot", dir.string(), "--out", (tmp.path() / "f1").string()}, tmp.path()).status, 0);
+  EXPECT_EQ(run_cli({"plot", dir.string(), "--out", (tmp.path() / "f2").string(), "--title", "t" + command},
+                    tmp.path())
+                .status,
+            0);
+  EXPECT_EQ(run_cli({"plot", dir.string(), "--out", (tmp.path() / "f3").string(), "--label", "l'" + command},
+                    tmp.path())
+                .status,
+            0);
+  EXPECT_FALSE(fs::exists(witness));
+}
+
+TEST(PlotFigures, APrefixIsPartOfAFileNameAndTheSixAreReplacedTogether) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "run", figures = tmp.path() / "figures";
+  make_run(kShortScenario, dir);
+  for (const char* prefix : {"../escape-", "sub/x-"}) {
+    const CliResult r = run_cli({"plot", dir.string(), "--out", figures.string(), "--prefix", prefix}, tmp.path());
+    EXPECT_EQ(r.status, 2) << prefix;
+    EXPECT_NE(r.err.find("--prefix"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(tmp.path() / "escape-path.svg"));
+  // One target that cannot be replaced: none of the six is.
+  fs::create_directories(figures / "path.png");
+  const CliResult r = run_cli({"plot", dir.string(), "--out", figures.string()}, tmp.path());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("it is a folder"), std::string::npos) << r.err;
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(figures)) {
+    EXPECT_EQ(e.path().filename(), "path.png");
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1u);
+}
+
+TEST(ReportCli, TheReportNeverReplacesWhatItReads) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "run";
+  make_run(kShortScenario, dir);
+  const std::string trace = read_text(dir / "trace.csv");
+  for (const char* own : {"trace.csv", "summary.json", "scenario.json"}) {
+    const CliResult r = run_cli({"report", dir.string(), "--out", (dir / own).string()}, tmp.path());
+    EXPECT_EQ(r.status, 2) << own;
+    EXPECT_NE(r.err.find("which the report reads"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(read_text(dir / "trace.csv"), trace);
+}
+
+TEST(ReportCli, AnotherScenarioThanTheRunsIsRefused) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "run";
+  make_run(kShortScenario, dir);
+  fs::remove(dir / "scenario.json");
+  const std::string other = source_file("scenarios/docking.json").string();
+  const fs::path out = tmp.path() / "r.html";
+  const CliResult r = run_cli({"report", dir.string(), "--scenario", other, "--out", out.string()}, tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(other + ": name: is \"docking\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("is a run of \"report-bend\""), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 // --- progress display ---------------------------------------------------------------
 
 TEST(ReportProgress, TextShowsHowFarAndHowLong) {

@@ -6,17 +6,18 @@
 // docs/beyond-reach.md.
 // Usage: beyond_reach RUNS SEED PLANT [SHARE...]
 //   with shares: the defaults with each articulation_plan_rate_share instead
-//   of the four variants below.
+//   of the variants below.
+//        beyond_reach RUNS SEED PLANT --case I
+//   prints case I's scenario file (the listing's index), to rerun it with
+//   `hitchpilot run`.
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <random>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 #include "hitchpilot/sweep/sweep.hpp"
+#include "job_pool.hpp"
 
 using namespace hitchpilot;
 using nlohmann::json;
@@ -118,7 +120,16 @@ int main(int argc, char** argv) {
   }
   std::vector<Variant> variants = kDefaultVariants;
   std::vector<std::string> share_names;
-  if (argc > 4) {
+  std::optional<int> print_case;
+  if (argc == 6 && std::string(argv[4]) == "--case") {
+    char* end = nullptr;
+    const long index = std::strtol(argv[5], &end, 10);
+    if (*argv[5] == '\0' || *end != '\0' || index < 0 || index >= std::atoi(argv[1])) {
+      std::fprintf(stderr, "beyond_reach: --case must be an index below RUNS, got %s\n", argv[5]);
+      return 2;
+    }
+    print_case = static_cast<int>(index);
+  } else if (argc > 4) {
     variants.clear();
     for (int a = 4; a < argc; ++a) share_names.push_back(std::string("`articulation_plan_rate_share` ") + argv[a]);
     for (int a = 4; a < argc; ++a) {
@@ -136,6 +147,10 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(seed);
   std::vector<Case> cases;
   for (int i = 0; i < runs; ++i) cases.push_back(draw(rng, i, plant));
+  if (print_case) {
+    std::printf("%s\n", cases[*print_case].file.dump(2).c_str());
+    return 0;
+  }
   // Read once per case; empty where the reader refuses the file (a curvature
   // beyond what the vehicle can hold), which it does for every variant.
   std::vector<std::optional<Scenario>> scenarios(cases.size());
@@ -147,26 +162,20 @@ int main(int argc, char** argv) {
   }
 
   std::vector<std::vector<Outcome>> out(variants.size(), std::vector<Outcome>(cases.size()));
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (std::size_t job; (job = next++) < cases.size() * variants.size();) {
-      const std::size_t i = job / variants.size(), v = job % variants.size();
-      if (!scenarios[i]) continue;
-      Scenario sc = *scenarios[i];
-      const Variant& var = variants[v];
-      if (var.feed_forward) sc.predictive.plan_steering_feed_forward = *var.feed_forward;
-      if (var.rate_share > 0.0) sc.predictive.plan_steer_rate_share = var.rate_share;
-      if (var.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = var.filter_gain;
-      if (var.compensate_latency)
-        sc.predictive.tracking.latency_compensation_s = sc.measurement.delay_s + sc.measurement.actuation_delay_s;
-      const RunSummary s = run_scenario(sc).summary;
-      out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.end_retries, s.lateral_error.rms, s.end_distance_m,
-                   s.end_reason};
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
+  tools::for_each_job(cases.size() * variants.size(), [&](std::size_t job) {
+    const std::size_t i = job / variants.size(), v = job % variants.size();
+    if (!scenarios[i]) return;
+    Scenario sc = *scenarios[i];
+    const Variant& var = variants[v];
+    if (var.feed_forward) sc.predictive.plan_steering_feed_forward = *var.feed_forward;
+    if (var.rate_share > 0.0) sc.predictive.plan_steer_rate_share = var.rate_share;
+    if (var.filter_gain > 0.0) sc.predictive.tracking.measurement_filter_gain = var.filter_gain;
+    if (var.compensate_latency)
+      sc.predictive.tracking.latency_compensation_s = sc.measurement.delay_s + sc.measurement.actuation_delay_s;
+    const RunSummary s = run_scenario(sc).summary;
+    out[v][i] = {s.reached_end, s.jackknifed, s.corrections, s.end_retries, s.lateral_error.rms, s.end_distance_m,
+                 s.end_reason};
+  });
 
   const auto refused = static_cast<std::size_t>(std::count(scenarios.begin(), scenarios.end(), std::nullopt));
   std::printf("%d turns drawn with seed %llu on the %s plant; %zu refused by the scenario reader (a curvature the "

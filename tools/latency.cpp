@@ -5,16 +5,15 @@
 // Prints markdown tables; scripts/latency.sh writes them to docs/latency.md.
 // Usage: latency [SCENARIO_DIR]
 
-#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
+#include "job_pool.hpp"
 
 using namespace hitchpilot;
 
@@ -34,15 +33,9 @@ std::string cell(const RunSummary& s) {
   return buf;
 }
 
-// Runs every job on all cores; each job writes its own result slot.
-void run_all(std::vector<std::function<void()>>& jobs) {
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (std::size_t j; (j = next++) < jobs.size();) jobs[j]();
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
+// Each job writes its own result slot.
+void run_all(const std::vector<std::function<void()>>& jobs) {
+  tools::for_each_job(jobs.size(), [&](std::size_t j) { jobs[j](); });
 }
 
 Scenario with(Scenario sc, const std::string& plant, double sensing_s, double actuation_s, double compensated_s) {

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <string>
@@ -44,6 +45,61 @@ inline bool contains(const std::vector<std::string>& names, const std::string& n
 }
 
 inline void print_error(const std::string& message) { std::cerr << "error: " << message << "\n"; }
+
+namespace detail {
+// The nearest part of `p` that exists (p itself, or a parent), or empty.
+inline std::filesystem::path existing_part(const std::filesystem::path& p) {
+  std::error_code ec;
+  std::filesystem::path at = p;
+  while (!at.empty() && !std::filesystem::exists(at, ec)) {
+    const std::filesystem::path up = at.parent_path();
+    if (up == at) break;
+    at = up;
+  }
+  return at;
+}
+}  // namespace detail
+
+/// An output folder from the command line, checked before any work is done:
+/// not empty (exit 2), and neither it nor the nearest parent that exists is
+/// a file (exit 1, the folder cannot be made). kExitOk when usable.
+inline int check_output_folder(const std::string& option, const std::string& dir) {
+  if (dir.empty()) {
+    print_error(option + ": must not be empty");
+    return kExitInvalidInput;
+  }
+  std::error_code ec;
+  const std::filesystem::path at = detail::existing_part(dir);
+  if (!at.empty() && !std::filesystem::is_directory(at, ec)) {
+    print_error(option + " " + dir + ": " + (at == std::filesystem::path(dir) ? std::string("exists and is not a folder")
+                                                                             : at.string() + " is not a folder"));
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+/// The same for an output file: not empty, not a folder, and its nearest
+/// existing parent a folder.
+inline int check_output_file(const std::string& option, const std::string& file) {
+  if (file.empty()) {
+    print_error(option + ": must not be empty");
+    return kExitInvalidInput;
+  }
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) {
+    print_error(option + " " + file + ": is a folder; give the file to write");
+    return kExitFailure;
+  }
+  const std::filesystem::path parent = std::filesystem::path(file).parent_path();
+  return parent.empty() ? kExitOk : check_output_folder(option, parent.string()) == kExitOk ? kExitOk : kExitFailure;
+}
+
+/// Whether two paths name the same file, existing or not.
+inline bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ea, eb;
+  const std::filesystem::path ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
+  return !ea && !eb && ca == cb;
+}
 
 
 /// A command file adds its subcommands to `app`; when one of them is chosen,

@@ -47,9 +47,14 @@ std::string machine_line() {
 }
 
 int compare_command(const CompareOptions& o) {
+  if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
   const std::vector<std::string> controllers =
       o.controllers.empty() ? hitchpilot::controller_names() : split_commas(o.controllers);
   const auto known = hitchpilot::controller_names();
+  if (controllers.empty()) {
+    print_error("--controllers: \"" + o.controllers + "\" names no controller; known: " + join(known));
+    return kExitInvalidInput;
+  }
   for (const std::string& c : controllers)
     if (!contains(known, c)) {
       print_error("--controllers: unknown controller \"" + c + "\"; known: " + join(known));
@@ -65,24 +70,33 @@ int compare_command(const CompareOptions& o) {
   for (const std::string& f : o.scenarios) {
     try {
       scenarios.push_back(hitchpilot::io::load_scenario_file(f));
+      // Each controller (and the plant) on this file, as `run --controller` checks it.
+      for (const std::string& c : controllers) {
+        hitchpilot::Scenario sc = scenarios.back();
+        sc.controller = c;
+        if (!o.plant.empty()) sc.plant = o.plant;
+        try {
+          hitchpilot::io::check_scenario_runs(sc, f);
+        } catch (const hitchpilot::io::ScenarioError& e) {
+          print_error(std::string(e.what()) + " (with the controller " + c +
+                      (o.plant.empty() ? "" : ", the plant " + o.plant) + ")");
+          return kExitInvalidInput;
+        }
+      }
     } catch (const hitchpilot::io::ScenarioError& e) {
       print_error(e.what());
       return kExitInvalidInput;
     }
   }
-  std::error_code ec;
-  if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
-    print_error("--out " + o.out_dir + ": exists and is not a folder");
-    return kExitFailure;
-  }
 
   const bool show_progress = !o.quiet && ::isatty(STDERR_FILENO);
   std::vector<hitchpilot::ComparisonRow> rows;
   const std::size_t total = scenarios.size() * controllers.size();
-  for (const hitchpilot::Scenario& sc : scenarios) {
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const hitchpilot::Scenario& sc = scenarios[i];
     for (const std::string& c : controllers) {
       const std::string label = "[" + std::to_string(rows.size() + 1) + "/" + std::to_string(total) + "] " +
-                                sc.name + " with " + c;
+                                hitchpilot::io::printable_text(sc.name) + " with " + c;
       auto progress = [&](double t, double duration) {
         if (show_progress)
           std::fprintf(stderr, "\r%s: %3.0f%%", label.c_str(), 100.0 * std::min(1.0, t / duration));
@@ -91,7 +105,7 @@ int compare_command(const CompareOptions& o) {
         rows.push_back(hitchpilot::compare_one(sc, c, o.plant, progress));
       } catch (const std::invalid_argument& e) {
         if (show_progress) std::fprintf(stderr, "\n");
-        print_error(sc.name + ": " + c + ": " + e.what());
+        print_error(o.scenarios[i] + ": " + c + ": " + e.what());
         return kExitInvalidInput;
       }
       if (show_progress) std::fprintf(stderr, "\r%s: done\033[K\n", label.c_str());

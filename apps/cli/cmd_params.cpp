@@ -61,7 +61,7 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     const PredictiveParams r = p.resolved(sc.vehicle);
     const VehicleGeometry& g = sc.vehicle;
     std::printf("%s (%s): L1 %.2f m, L2 %.2f m, M %+.2f m, max steer %.3f rad, %.3f rad/s, speed %.2f m/s\n",
-                f.c_str(), sc.name.c_str(), g.tractor_wheelbase_m, g.trailer_wheelbase_m, g.hitch_offset_m,
+                f.c_str(), hitchpilot::io::printable_text(sc.name).c_str(), g.tractor_wheelbase_m, g.trailer_wheelbase_m, g.hitch_offset_m,
                 g.max_steer_rad, g.max_steer_rate_radps, sc.speed_mps);
     std::printf("  safe articulation (jackknife beyond)  %.3f rad\n", g.max_articulation());
     std::printf("  lateral_law                           %s\n", r.lateral_law.c_str());
@@ -97,7 +97,19 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     c.reset(start);
     if (const hitchpilot::AnticipatedCurvature* a = c.start_plan())
       print_plan("start plan", c.start_segment(), "                joining from the start", *a, sc.speed_mps);
-    if (nmpc || sc.controller == "nmpc") print_nmpc(sc);
+    if (nmpc || sc.controller == "nmpc") {
+      // The NMPC's derived parameters are checked only for a file that runs
+      // it: check them as `run --controller nmpc` would before printing.
+      hitchpilot::Scenario as_nmpc = sc;
+      as_nmpc.controller = "nmpc";
+      try {
+        hitchpilot::io::check_scenario_runs(as_nmpc, f);
+      } catch (const hitchpilot::io::ScenarioError& e) {
+        print_error(std::string(e.what()) + " (with the controller nmpc)");
+        return kExitInvalidInput;
+      }
+      print_nmpc(sc);
+    }
   }
   return kExitOk;
 }
@@ -114,7 +126,7 @@ void add_params_command(CLI::App& app, Action& action) {
                 "Also print the NMPC peer's parameters (printed anyway when the scenario's controller is nmpc)");
   cmd->footer(std::string("Every parameter left out of a scenario is derived from its vehicle geometry and\n"
                           "speed (docs/controller.md explains each rule); this shows the values a run uses.\n") +
-              kUnitsText);
+              kUnitsText + kExitCodesText);
   cmd->callback([&action, files, nmpc] { action = [files, nmpc] { return params_command(*files, *nmpc); }; });
 }
 

@@ -10,6 +10,7 @@
 #include "hitchpilot/io/report_html.hpp"
 #include "hitchpilot/io/run_output.hpp"
 #include "hitchpilot/io/run_reader.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
 #include "progress.hpp"
 
 namespace hitchpilot::cli {
@@ -46,18 +47,21 @@ bool read_runs(const ReportCommandOptions& o, std::vector<hitchpilot::io::RunDat
 
 bool labels_match(const ReportCommandOptions& o) {
   if (o.labels.empty() || o.labels.size() == o.run_dirs.size()) return true;
-  print_error("--label: given " + std::to_string(o.labels.size()) + " times for " +
-              std::to_string(o.run_dirs.size()) + " run folders; give it once per folder, in order, or not at all");
+  print_error("--label: given " + std::to_string(o.labels.size()) + (o.labels.size() == 1 ? " time" : " times") +
+              " for " + std::to_string(o.run_dirs.size()) +
+              " run folders; give it once per folder, in order, or not at all");
   return false;
 }
 
 int report_command(const ReportCommandOptions& o) {
   if (!labels_match(o)) return kExitInvalidInput;
-  std::error_code ec;
-  if (std::filesystem::is_directory(o.out, ec)) {
-    print_error("--out " + o.out + ": is a folder; give the HTML file to write");
-    return kExitFailure;
-  }
+  if (const int status = check_output_file("--out", o.out); status != kExitOk) return status;
+  for (const std::string& dir : o.run_dirs)
+    for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
+      if (same_file(o.out, std::filesystem::path(dir) / own)) {
+        print_error("--out " + o.out + ": is " + own + " of the run " + dir + ", which the report reads; give another file");
+        return kExitInvalidInput;
+      }
   std::vector<hitchpilot::io::RunData> runs;
   if (!read_runs(o, runs)) return kExitInvalidInput;
   hitchpilot::io::ReportOptions options;
@@ -87,6 +91,13 @@ int report_command(const ReportCommandOptions& o) {
 
 int plot_command(const ReportCommandOptions& o) {
   if (!labels_match(o)) return kExitInvalidInput;
+  if (const int status = check_output_folder("--out", o.out); status != kExitOk) return status;
+  if (o.prefix.find('/') != std::string::npos ||
+      std::any_of(o.prefix.begin(), o.prefix.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; })) {
+    print_error("--prefix " + hitchpilot::io::printable_text(o.prefix) +
+                ": must be part of a file name (no '/' or control character)");
+    return kExitInvalidInput;
+  }
   std::vector<hitchpilot::io::RunData> runs;
   if (!read_runs(o, runs)) return kExitInvalidInput;
   hitchpilot::io::FigureOptions options;
@@ -97,6 +108,9 @@ int plot_command(const ReportCommandOptions& o) {
   std::vector<std::string> written;
   try {
     written = hitchpilot::io::write_figures(runs, o.out, options);
+  } catch (const std::invalid_argument& e) {
+    print_error(std::string("--out: ") + e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     print_error(e.what());
     return kExitFailure;
@@ -177,22 +191,10 @@ void add_report_commands(CLI::App& app, Action& action) {
                "  hitchpilot plot out/docking --out figures --prefix docking-\n");
 
   report->callback([&action, report_opts] {
-    action = [report_opts] {
-      if (report_opts->out.empty()) {
-        print_error("--out: must not be empty");
-        return kExitInvalidInput;
-      }
-      return report_command(*report_opts);
-    };
+    action = [report_opts] { return report_command(*report_opts); };
   });
   plot->callback([&action, plot_opts] {
-    action = [plot_opts] {
-      if (plot_opts->out.empty()) {
-        print_error("--out: must not be empty");
-        return kExitInvalidInput;
-      }
-      return plot_command(*plot_opts);
-    };
+    action = [plot_opts] { return plot_command(*plot_opts); };
   });
 }
 

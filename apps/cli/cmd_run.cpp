@@ -2,8 +2,7 @@
 
 #include <exception>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <optional>
 
 #include "cli_common.hpp"
 #include "hitchpilot/io/report_html.hpp"
@@ -19,26 +18,27 @@ namespace {
 struct RunOptions {
   std::string scenario_path;
   std::string out_dir;
-  std::string controller;
-  std::string plant;
-  std::string report_file;  // empty: no report
+  // Empty when not given; given, even as "", each must name what it asks for.
+  std::optional<std::string> controller, plant, report_file;
   bool quiet = false;
 };
 
-// The scenario file's text, for the copy in the run folder; the file was
-// just read and validated, so a failure here is an I/O problem.
-std::string read_scenario_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in || in.bad()) throw std::runtime_error("cannot read " + path + " again for its copy in the run folder");
-  return text.str();
-}
-
 int run_command(const RunOptions& o) {
+  if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
+  if (o.report_file) {
+    if (const int status = check_output_file("--report", *o.report_file); status != kExitOk) return status;
+    for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
+      if (same_file(*o.report_file, std::filesystem::path(o.out_dir) / own)) {
+        print_error("--report " + *o.report_file + ": is the run's own " + own + "; give another file");
+        return kExitInvalidInput;
+      }
+  }
+  // Read once: the copy in the run folder is the text parsed, even from a pipe.
+  std::string text;
   hitchpilot::Scenario sc;
   try {
-    sc = hitchpilot::io::load_scenario_file(o.scenario_path);
+    text = hitchpilot::io::read_scenario_text(o.scenario_path);
+    sc = hitchpilot::io::parse_scenario(text, o.scenario_path);
   } catch (const hitchpilot::io::ScenarioError& e) {
     print_error(e.what());
     return kExitInvalidInput;
@@ -46,49 +46,37 @@ int run_command(const RunOptions& o) {
 
   // Overrides are checked as strictly as the file: a typo must not run the
   // default instead.
-  if (!o.controller.empty()) {
+  if (o.controller) {
     const auto names = hitchpilot::controller_names();
-    if (!contains(names, o.controller)) {
-      print_error("--controller: unknown controller \"" + o.controller + "\"; known: " + join(names));
+    if (!contains(names, *o.controller)) {
+      print_error("--controller: unknown controller \"" + *o.controller + "\"; known: " + join(names));
       return kExitInvalidInput;
     }
-    sc.controller = o.controller;
+    sc.controller = *o.controller;
   }
-  if (!o.plant.empty()) {
+  if (o.plant) {
     const auto names = hitchpilot::plant_names();
-    if (!contains(names, o.plant)) {
-      print_error("--plant: unknown plant \"" + o.plant + "\"; known: " + join(names));
+    if (!contains(names, *o.plant)) {
+      print_error("--plant: unknown plant \"" + *o.plant + "\"; known: " + join(names));
       return kExitInvalidInput;
     }
-    sc.plant = o.plant;
+    sc.plant = *o.plant;
   }
-  if (!o.controller.empty() || !o.plant.empty()) {
+  if (o.controller || o.plant) {
     // The scenario's parameters were checked against its own controller and
     // plant; an override may need different ones.
     try {
-      const hitchpilot::Path path(sc.path);
-      (void)hitchpilot::make_controller(sc, path);
-      (void)hitchpilot::make_plant(sc);
-    } catch (const std::exception& e) {
-      print_error(o.scenario_path + ": " + (o.controller.empty() ? "--plant" : "--controller") + ": " + e.what());
+      hitchpilot::io::check_scenario_runs(sc, o.scenario_path);
+    } catch (const hitchpilot::io::ScenarioError& e) {
+      print_error(std::string(e.what()) + " (with " + (o.controller ? "--controller " + *o.controller : "") +
+                  (o.controller && o.plant ? ", " : "") + (o.plant ? "--plant " + *o.plant : "") + ")");
       return kExitInvalidInput;
     }
-  }
-
-  // Refuse an unusable --out before spending time on the simulation.
-  std::error_code ec;
-  if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
-    print_error("--out " + o.out_dir + ": exists and is not a folder");
-    return kExitFailure;
-  }
-  if (!o.report_file.empty() && std::filesystem::is_directory(o.report_file, ec)) {
-    print_error("--report " + o.report_file + ": is a folder; give the HTML file to write");
-    return kExitFailure;
   }
 
   hitchpilot::RunResult result;
   try {
-    Progress progress(sc.name, "s simulated", !o.quiet && stderr_is_interactive());
+    Progress progress(hitchpilot::io::printable_text(sc.name), "s simulated", !o.quiet && stderr_is_interactive());
     result = hitchpilot::run_scenario(sc, "", "", [&progress](double sim_time_s, double duration_s) {
       progress.update(sim_time_s, duration_s);
     });
@@ -97,24 +85,23 @@ int run_command(const RunOptions& o) {
     return kExitFailure;
   }
   try {
-    hitchpilot::io::write_run_output(result, o.out_dir);
-    // The report and the figures draw the path and the vehicle from this copy.
-    hitchpilot::io::write_run_scenario(read_scenario_text(o.scenario_path), o.out_dir);
+    // The report and the figures draw the path and the vehicle from the copy.
+    hitchpilot::io::write_run_output(result, o.out_dir, text);
   } catch (const std::exception& e) {
     print_error(std::string("cannot write the output: ") + e.what());
     return kExitFailure;
   }
-  if (!o.report_file.empty()) {
+  if (o.report_file) {
     try {
       // Read back from the folder, so the report shows exactly what was written.
       const std::vector<hitchpilot::io::RunData> runs = {hitchpilot::io::read_run_dir(o.out_dir)};
       hitchpilot::io::ReportOptions options;
       options.generator = "hitchpilot " HITCHPILOT_VERSION;
-      const std::filesystem::path parent = std::filesystem::path(o.report_file).parent_path();
+      const std::filesystem::path parent = std::filesystem::path(*o.report_file).parent_path();
       if (!parent.empty()) std::filesystem::create_directories(parent);
-      hitchpilot::io::write_file_atomically(o.report_file, hitchpilot::io::report_html(runs, options));
+      hitchpilot::io::write_file_atomically(*o.report_file, hitchpilot::io::report_html(runs, options));
     } catch (const std::exception& e) {
-      print_error("--report " + o.report_file + ": " + e.what());
+      print_error("--report " + *o.report_file + ": " + e.what());
       return kExitFailure;
     }
   }
@@ -125,7 +112,7 @@ int run_command(const RunOptions& o) {
               << " (" << result.trace.size() << " rows)\n"
               << "wrote " << (dir / "summary.json").string() << "\n"
               << "wrote " << (dir / hitchpilot::io::kRunScenarioFile).string() << "\n";
-    if (!o.report_file.empty()) std::cout << "wrote " << o.report_file << "\n";
+    if (o.report_file) std::cout << "wrote " << *o.report_file << "\n";
   }
   return kExitOk;
 }
@@ -135,7 +122,7 @@ int validate_command(const std::vector<std::string>& files) {
   for (const std::string& f : files) {
     try {
       const hitchpilot::Scenario sc = hitchpilot::io::load_scenario_file(f);
-      std::cout << "OK " << f << " (\"" << sc.name << "\": " << sc.path.size() << " segment"
+      std::cout << "OK " << f << " (\"" << hitchpilot::io::printable_text(sc.name) << "\": " << sc.path.size() << " segment"
                 << (sc.path.size() == 1 ? "" : "s") << ", controller " << sc.controller << ", plant " << sc.plant
                 << ")\n";
       // load_scenario_file refused the errors; what is left are warnings,
@@ -200,7 +187,8 @@ void add_run_commands(CLI::App& app, Action& action) {
                   "                    step_time_us {median, p99}, end_reason\n"
                   "  DIR/scenario.json the scenario file as given (for `hitchpilot report` and `plot`;\n"
                   "                    --controller/--plant overrides are in summary.json, not here)\n"
-                  "trace.csv and summary.json appear together or not at all. A summary is printed\n"
+                  "The three files appear together or not at all, also when the command is\n"
+                  "interrupted (SIGINT, SIGTERM, SIGHUP). A summary is printed\n"
                   "to stdout (errors in mm and mrad) followed by the paths written. A run that lasts\n"
                   "more than a second shows its progress on stderr when that is a terminal.\n") +
               kUnitsText + kExitCodesText +
@@ -224,13 +212,7 @@ void add_run_commands(CLI::App& app, Action& action) {
 
 
   run->callback([&action, run_opts] {
-    action = [run_opts] {
-      if (run_opts->out_dir.empty()) {
-        print_error("--out: must not be empty");
-        return kExitInvalidInput;
-      }
-      return run_command(*run_opts);
-    };
+    action = [run_opts] { return run_command(*run_opts); };
   });
   validate->callback([&action, validate_files] { action = [validate_files] { return validate_command(*validate_files); }; });
   list->callback([&action] { action = [] { return list_command(); }; });

@@ -36,6 +36,18 @@ struct MergeOptions {
 
 unsigned default_jobs() { return std::max(1u, std::thread::hardware_concurrency()); }
 
+// CLI11's PositiveNumber names its range with a 309-digit bound; this says it in words.
+const CLI::Validator kWholeAtLeastOne(
+    [](std::string& text) -> std::string {
+      std::size_t used = 0;
+      try {
+        if (!text.empty() && text[0] != '-' && std::stoull(text, &used) >= 1 && used == text.size()) return {};
+      } catch (const std::exception&) {
+      }
+      return "must be a whole number >= 1, got \"" + text + "\"";
+    },
+    "N >= 1");
+
 // "K/N" with 1 <= K <= N; empty optional when malformed.
 std::optional<std::pair<std::size_t, std::size_t>> parse_shard(const std::string& s) {
   static const std::regex form(R"(^([0-9]{1,9})/([0-9]{1,9})$)");
@@ -71,6 +83,7 @@ void print_written(const std::string& dir, const hitchpilot::SweepAggregate& agg
 }
 
 int sweep_command(const SweepOptions& o) {
+  if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
   std::size_t k = 1, n = 1;
   if (!o.shard.empty()) {
     const auto parsed = parse_shard(o.shard);
@@ -87,11 +100,6 @@ int sweep_command(const SweepOptions& o) {
   } catch (const hitchpilot::io::SweepSpecError& e) {
     print_error(e.what());
     return kExitInvalidInput;
-  }
-  std::error_code ec;
-  if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
-    print_error("--out " + o.out_dir + ": exists and is not a folder");
-    return kExitFailure;
   }
   const unsigned jobs = o.jobs ? o.jobs : default_jobs();
   const std::vector<std::size_t> indices = hitchpilot::shard_indices(in.spec.runs, k, n);
@@ -126,11 +134,7 @@ int sweep_command(const SweepOptions& o) {
 }
 
 int merge_command(const MergeOptions& o) {
-  std::error_code ec;
-  if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
-    print_error("--out " + o.out_dir + ": exists and is not a folder");
-    return kExitFailure;
-  }
+  if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
   hitchpilot::io::MergeSummary m;
   try {
     m = hitchpilot::io::merge_sweep_dirs(o.dirs, o.out_dir);
@@ -157,12 +161,12 @@ void add_sweep_commands(CLI::App& app, Action& action) {
   cmd->add_option("spec", o->spec_path, "Sweep spec (JSON, docs/sweep.md)")->required()->type_name("SPEC.json");
   cmd->add_option("--out,-o", o->out_dir, "Output folder")->required()->type_name("DIR");
   cmd->add_option("--jobs,-j", o->jobs, "Worker threads (default: every core, " + std::to_string(default_jobs()) + ")")
-      ->check(CLI::PositiveNumber)
+      ->check(kWholeAtLeastOne)
       ->type_name("N");
   cmd->add_option("--shard", o->shard, "Run only shard K of N: the samples i with i % N == K - 1")
       ->type_name("K/N");
   cmd->add_option("--runs", o->runs, "Override the spec's sample count (a quick look)")
-      ->check(CLI::PositiveNumber)
+      ->check(kWholeAtLeastOne)
       ->type_name("N");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   cmd->footer(std::string("Writes DIR/runs.csv (one row per run: the sampled inputs and the outcome),\n"

@@ -156,12 +156,20 @@ void check(bool ok, const char* field, const char* what) {
 
 std::unique_ptr<TrackingController> make_baseline_controller(std::string_view name, const VehicleGeometry& g,
                                                              const Path& path, const BaselineParams& p) {
+  (void)g.checked();
   check(!p.lookahead_m || (std::isfinite(*p.lookahead_m) && *p.lookahead_m > 0.0), "lookahead", "must be > 0");
   check(std::isfinite(p.stanley_gain_per_s) && p.stanley_gain_per_s > 0.0, "stanley_gain", "must be > 0");
   check(std::isfinite(p.stanley_soft_speed_mps) && p.stanley_soft_speed_mps >= 0.0, "stanley_soft_speed",
         "must be >= 0");
   check(!p.hitch_gain_per_m || (std::isfinite(*p.hitch_gain_per_m) && *p.hitch_gain_per_m > 0.0), "hitch_gain",
         "must be > 0");
+  check(!p.stanley_trailer_gain_per_s ||
+            (std::isfinite(*p.stanley_trailer_gain_per_s) && *p.stanley_trailer_gain_per_s > 0.0),
+        "stanley_trailer_gain", "must be > 0");
+  check(!p.max_reference_articulation_rad ||
+            (std::isfinite(*p.max_reference_articulation_rad) && *p.max_reference_articulation_rad > 0.0 &&
+             *p.max_reference_articulation_rad <= g.max_articulation()),
+        "max_reference_articulation", "must be in (0, the vehicle's max_articulation]");
   using TL = TractorLaw;
   using TC = TrailerCascade;
   if (name == "pure-pursuit") return std::make_unique<TL>(TL::Kind::kPurePursuit, g, path, p);

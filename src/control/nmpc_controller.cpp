@@ -91,6 +91,8 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
           "must be finite and > 0 (the problem needs it to be well posed)");
   const NmpcSolverOptions& s = r.solver;
   require(s.max_iter >= 1 && s.max_iter <= 10000, "solver.max_iter", "must be an integer in [1, 10000]");
+  // IPOPT's own range; outside it IPOPT keeps its default, 5, and logs every solve.
+  require(s.print_level >= 0 && s.print_level <= 12, "solver.print_level", "must be an integer in [0, 12]");
   require(std::isfinite(s.tolerance) && s.tolerance > 0.0, "solver.tolerance", "must be > 0");
   require(std::isfinite(s.acceptable_tolerance) && s.acceptable_tolerance > 0.0, "solver.acceptable_tolerance",
           "must be > 0");
@@ -224,7 +226,7 @@ struct NmpcController::Solver {
 // ---- the controller ---------------------------------------------------------
 
 NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const NmpcParams& params)
-    : TrackingController(g, path, params.resolved(g).tracking),
+    : TrackingController(g, path, params.resolved(g.checked()).tracking),
       p_(params.resolved(g)),
       tr_(transcription_config(g, p_)),
       solver_(std::make_unique<Solver>()) {

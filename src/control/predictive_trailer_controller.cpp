@@ -116,7 +116,7 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
 
 PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& g, const Path& path,
                                                          const PredictiveParams& params)
-    : TrackingController(g, path, params.resolved(g).tracking),
+    : TrackingController(g, path, params.resolved(g.checked()).tracking),
       p_(params.resolved(g)),
       law_(make_lateral_law(p_.lateral_law, *p_.law_distance_m, p_.approach_angle_rad)),
       stage_(g, *law_, *p_.max_desired_articulation_rad),

@@ -55,10 +55,21 @@ std::string number(double v) {
   return buf;
 }
 
-// gnuplot single-quoted strings take everything literally but '' for '.
+bool has_control_character(const std::string& s) {
+  return std::any_of(s.begin(), s.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; });
+}
+
+// gnuplot single-quoted strings take everything literally but '' for ', up
+// to the end of the line: a newline in a title or a scenario name would end
+// the string and start a command, so control characters become spaces.
+// (Paths are refused instead, by write_figures: a changed path is another file.)
 std::string quoted(const std::string& s) {
   std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) out += ' ';
+    else out += c;
+  }
   return out + "'";
 }
 
@@ -285,6 +296,11 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     throw std::invalid_argument("plot: " + std::to_string(labels.size()) + " labels for " +
                                 std::to_string(runs.size()) + " runs");
   if (out_dir.empty()) throw std::runtime_error("output folder: empty path");
+  if (has_control_character(out_dir))
+    throw std::invalid_argument("output folder " + out_dir + ": contains a control character");
+  if (options.prefix.find('/') != std::string::npos || has_control_character(options.prefix))
+    throw std::invalid_argument("prefix \"" + options.prefix +
+                                "\": must be part of a file name (no '/' or control character)");
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec || !fs::is_directory(out_dir)) throw std::runtime_error("cannot create " + out_dir + ": " + ec.message());
@@ -441,6 +457,11 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   write_text(script, gp.str());
   run_gnuplot(options.gnuplot, script, work / "gnuplot.log");
 
+  // A target that cannot be replaced (a folder of that name) is found before
+  // any figure moves, so the six are replaced together or not at all.
+  for (const std::string& file : written)
+    if (fs::is_directory(fs::path(out_dir) / file, ec))
+      throw std::runtime_error("cannot replace " + (fs::path(out_dir) / file).string() + ": it is a folder");
   std::vector<std::string> paths;
   for (const std::string& file : written) {
     const fs::path target = fs::path(out_dir) / file;

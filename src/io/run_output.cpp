@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -11,11 +12,14 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include "text_util.hpp"
 
 namespace hitchpilot::io {
 
@@ -90,14 +94,48 @@ nlohmann::ordered_json stats_json(const ErrorStats& s) {
 std::string errno_text(int err) { return std::strerror(err); }
 
 // A file written in full under a temporary name, renamed into place by commit().
+// The temporaries being written, for remove_pending_temporaries() in a signal
+// handler: fixed slots of plain memory, so the handler only reads lock-free
+// atomics and calls unlink(), both async-signal-safe. A temporary that finds
+// no slot (more than kPendingSlots at once, or a path too long) is written
+// all the same, untracked.
+constexpr std::size_t kPendingSlots = 64;
+struct PendingSlot {
+  std::atomic<int> state{0};  // 0 free, 1 being filled, 2 holds a temporary's path
+  char path[4096];
+};
+static_assert(std::atomic<int>::is_always_lock_free);
+PendingSlot g_pending[kPendingSlots];
+
+int track_temporary(const fs::path& p) {
+  const std::string& s = p.native();
+  if (s.size() >= sizeof g_pending[0].path) return -1;
+  for (std::size_t i = 0; i < kPendingSlots; ++i) {
+    int expected = 0;
+    if (!g_pending[i].state.compare_exchange_strong(expected, 1)) continue;
+    std::memcpy(g_pending[i].path, s.c_str(), s.size() + 1);
+    g_pending[i].state.store(2);
+    return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void untrack_temporary(int slot) {
+  if (slot >= 0) g_pending[slot].state.store(0);
+}
+
 class TempFile {
  public:
   TempFile(fs::path final_path) : final_(std::move(final_path)) {
     // The pid keeps two concurrent runs into one folder from sharing a temporary.
     temp_ = final_;
     temp_ += ".tmp." + std::to_string(static_cast<long>(::getpid()));
+    slot_ = track_temporary(temp_);
     file_ = std::fopen(temp_.c_str(), "wb");
-    if (!file_) throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
+    if (!file_) {
+      untrack_temporary(slot_);
+      throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
+    }
   }
   TempFile(const TempFile&) = delete;
   TempFile& operator=(const TempFile&) = delete;
@@ -107,6 +145,7 @@ class TempFile {
       std::error_code ec;
       fs::remove(temp_, ec);
     }
+    untrack_temporary(slot_);
   }
 
   void write(std::string_view data) {
@@ -130,6 +169,8 @@ class TempFile {
     if (ec) throw std::runtime_error("cannot rename " + temp_.string() + " to " + final_.string() + ": " +
                                      ec.message());
     committed_ = true;
+    untrack_temporary(slot_);
+    slot_ = -1;
   }
 
   const fs::path& final_path() const { return final_; }
@@ -138,6 +179,7 @@ class TempFile {
   fs::path final_, temp_;
   std::FILE* file_ = nullptr;
   bool committed_ = false;
+  int slot_ = -1;
 };
 
 }  // namespace
@@ -177,7 +219,9 @@ std::string human_summary(const RunSummary& s) {
     std::snprintf(line, sizeof line, format, args...);
     out += line;
   };
-  out += "scenario " + s.scenario + ", controller " + s.controller + ", plant " + s.plant + "\n";
+  // The name is any JSON string: no control character reaches the terminal.
+  out += "scenario " + detail::printable(s.scenario, true) + ", controller " + s.controller + ", plant " + s.plant +
+         "\n";
   if (s.jackknifed)
     add("result:         JACKKNIFE at t = %.2f s (articulation left the safe range; run stopped)\n",
         s.sim_time_s);
@@ -251,7 +295,8 @@ void write_set(const fs::path& root, const std::vector<std::pair<std::string, st
 
 }  // namespace
 
-void write_run_output(const RunResult& run, const std::string& dir) {
+namespace {
+void write_run_files(const RunResult& run, const std::string& dir, const std::string_view* scenario_json_text) {
   in_output_folder(dir, [&](const fs::path& root) {
     // The trace is streamed: a long run is never held in memory as one string.
     TempFile trace(root / "trace.csv");
@@ -260,9 +305,24 @@ void write_run_output(const RunResult& run, const std::string& dir) {
     TempFile summary(root / "summary.json");
     summary.write(summary_json(run.summary));
     summary.finish();
+    std::optional<TempFile> scenario;
+    if (scenario_json_text) {
+      scenario.emplace(root / kRunScenarioFile);
+      scenario->write(*scenario_json_text);
+      scenario->finish();
+    }
     // Without its summary the new trace would pass for a whole result.
-    commit_all({&trace, &summary});
+    std::vector<TempFile*> set{&trace, &summary};
+    if (scenario) set.push_back(&*scenario);
+    commit_all(set);
   });
+}
+}  // namespace
+
+void write_run_output(const RunResult& run, const std::string& dir) { write_run_files(run, dir, nullptr); }
+
+void write_run_output(const RunResult& run, const std::string& dir, std::string_view scenario_json_text) {
+  write_run_files(run, dir, &scenario_json_text);
 }
 
 void write_files_atomically(const std::string& dir,
@@ -295,6 +355,11 @@ void write_file_atomically(const std::string& path, std::string_view data) {
   file.write(data);
   file.finish();
   file.commit();
+}
+
+void remove_pending_temporaries() noexcept {
+  for (PendingSlot& slot : g_pending)
+    if (slot.state.load() == 2) ::unlink(slot.path);
 }
 
 void write_run_scenario(const std::string& scenario_json_text, const std::string& dir) {

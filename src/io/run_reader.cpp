@@ -13,10 +13,18 @@
 #include "hitchpilot/io/run_output.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/vehicle/kinematic_model.hpp"
+#include "text_util.hpp"
 
 namespace hitchpilot::io {
 
 namespace {
+
+std::string in_quotes_printable(const std::string& s) {
+  std::string out(1, '"');
+  out += detail::printable(s, true);
+  out += '"';
+  return out;
+}
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -115,7 +123,8 @@ RunSummary parse_summary_json(const std::string& text, const std::string& source
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw RunReadError(source + ": json: " + e.what());
+    throw RunReadError(source + ": json: not valid JSON at byte " + std::to_string(e.byte) + ": " +
+                       detail::parse_error_reason(e));
   }
   if (!j.is_object()) throw RunReadError(source + ": json: the top level must be an object");
   RunSummary s;
@@ -267,6 +276,12 @@ RunData read_run_dir(const std::string& dir, const std::string& scenario_overrid
   } catch (const ScenarioError& e) {
     throw RunReadError(e.what());
   }
+  // The path and the vehicle drawn must be the run's: another scenario's
+  // would be drawn under this run's errors without a sign of it.
+  if (run.scenario.name != run.summary.scenario)
+    throw RunReadError(run.scenario_file + ": name: is " + in_quotes_printable(run.scenario.name) + ", but " +
+                       summary_path.string() + " is a run of " + in_quotes_printable(run.summary.scenario) +
+                       (scenario_override.empty() ? "" : "; give --scenario the file that run was made from"));
 
   const fs::path trace_path = root / "trace.csv";
   run.trace = parse_trace_csv(read_file(trace_path, kMaxTraceBytes), trace_path.string());

@@ -17,6 +17,7 @@
 
 #include "hitchpilot/path/feasibility.hpp"
 #include "hitchpilot/sim/simulation.hpp"
+#include "text_util.hpp"
 
 namespace hitchpilot::io {
 
@@ -76,23 +77,7 @@ std::string fmt(double v) {
   return s.str();
 }
 
-// Bytes that must not reach a terminal as they are (control characters, and
-// anything not ASCII in text that was never checked to be UTF-8) as \xNN.
-std::string printable(std::string_view s, bool keep_utf8) {
-  std::string out;
-  for (const char c : s) {
-    const auto b = static_cast<unsigned char>(c);
-    if (b < 0x20 || b == 0x7f || (!keep_utf8 && b >= 0x80)) {
-      constexpr char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[b >> 4];
-      out += kHex[b & 0xf];
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+using detail::printable;
 
 std::string in_quotes(std::string_view s) {
   constexpr std::size_t kMaxShown = 40;
@@ -242,15 +227,8 @@ json parse_json(const std::string& text, const std::string& source) {
   try {
     doc = json::parse(text, callback, /*allow_exceptions=*/true, /*ignore_comments=*/false);
   } catch (const json::parse_error& e) {
-    // Drop nlohmann's "[json.exception.parse_error.101] " tag: users need the
-    // position and the reason, not the library's error number.
-    std::string why = e.what();
-    if (const auto close = why.find("] "); why.rfind("[json.exception", 0) == 0 && close != std::string::npos)
-      why = why.substr(close + 2);
-    // The message quotes the bytes last read, which may be anything (binary
-    // garbage, invalid UTF-8, terminal escapes).
     throw ScenarioError(source, "json",
-                        "not valid JSON at byte " + std::to_string(e.byte) + ": " + printable(why, false));
+                        "not valid JSON at byte " + std::to_string(e.byte) + ": " + detail::parse_error_reason(e));
   } catch (const json::out_of_range&) {
     // The only range error of parsing: a number literal beyond a double
     // (e.g. 1e400). JSON has no infinity, and neither do scenarios.
@@ -382,6 +360,9 @@ class ScenarioParser {
     check_buildable(sc, ctl && ctl->is_object() && ctl->contains("nmpc"));
     return sc;
   }
+
+  // A parsed scenario whose controller or plant was then replaced.
+  void check_runs(const Scenario& sc) const { check_buildable(sc, false); }
 
  private:
   [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
@@ -966,26 +947,39 @@ Scenario parse_scenario(const std::string& json_text, const std::string& source)
   return ScenarioParser(source).parse(doc);
 }
 
+void check_scenario_runs(const Scenario& sc, const std::string& source) { ScenarioParser(source).check_runs(sc); }
+
 FeasibilityReport scenario_feasibility(const Scenario& sc) {
   return check_feasibility(Path(sc.path), sc.vehicle, feasibility_options(sc.vehicle, sc.predictive));
 }
 
-Scenario load_scenario_file(const std::string& path) {
+std::string read_scenario_text(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (ec || !fs::exists(st)) throw ScenarioError(path, "file", "cannot read: no such file");
   if (fs::is_directory(st)) throw ScenarioError(path, "file", "cannot read: is a directory");
+  auto too_large = [&](const std::string& size) {
+    return ScenarioError(path, "file", "is " + size + " bytes; scenario files are limited to " +
+                                           std::to_string(kMaxFileBytes) + " bytes");
+  };
   const std::uintmax_t size = fs::file_size(path, ec);
-  if (!ec && size > kMaxFileBytes)
-    throw ScenarioError(path, "file", "is " + std::to_string(size) + " bytes; scenario files are limited to " +
-                                          std::to_string(kMaxFileBytes) + " bytes");
+  if (!ec && size > kMaxFileBytes) throw too_large(std::to_string(size));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path, "file", "cannot read: permission denied or unreadable");
-  std::ostringstream text;
-  text << in.rdbuf();
+  // A pipe has no size to check first: read in chunks, up to one past the limit.
+  std::string text;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxFileBytes) throw too_large("more than " + std::to_string(kMaxFileBytes));
+  }
   if (in.bad()) throw ScenarioError(path, "file", "cannot read: I/O error");
-  return parse_scenario(text.str(), path);
+  return text;
 }
+
+Scenario load_scenario_file(const std::string& path) { return parse_scenario(read_scenario_text(path), path); }
+
+std::string printable_text(std::string_view s) { return detail::printable(s, /*keep_utf8=*/true); }
 
 }  // namespace hitchpilot::io

@@ -108,8 +108,7 @@ class SpecParser {
       fail("name", "must be 1 to 100 characters without / \\ \" or control characters");
     if (doc.contains("description")) string(doc["description"], "description");
     s.seed = unsigned_integer(required(doc, "", "seed"), "seed", std::numeric_limits<std::uint64_t>::max());
-    s.runs = static_cast<std::size_t>(unsigned_integer(required(doc, "", "runs"), "runs", kMaxRuns));
-    if (s.runs == 0) fail("runs", "must be at least 1");
+    s.runs = static_cast<std::size_t>(unsigned_integer(required(doc, "", "runs"), "runs", kMaxRuns, 1));
     s.controllers = names(required(doc, "", "controllers"), "controllers");
     s.plants = names(required(doc, "", "plants"), "plants");
     paths(required(doc, "", "paths"), in);
@@ -169,6 +168,12 @@ class SpecParser {
     check_max(s.tractor_wheelbase_m, "vehicle.tractor_wheelbase", 100.0);
     check_max(s.trailer_wheelbase_m, "vehicle.trailer_wheelbase", 100.0);
     check_max(s.max_steer_rate_radps, "vehicle.max_steer_rate", 10.0);
+    // Bounds that keep a sample within the scenario format's duration and
+    // knot limits for any sane speed, and a run's memory bounded.
+    if (s.scenarios.empty() && s.random_paths.segment_length_m.max > 1000.0)
+      fail("paths.segment_length", "must be at most 1000 m");
+    if (s.duration_factor > 100.0) fail("duration.factor", "must be at most 100");
+    if (s.duration_per_stop_s > 3600.0) fail("duration.per_stop", "must be at most 3600 s");
 
     if (const std::string e = s.validate(); !e.empty()) {
       const auto colon = e.find(": ");
@@ -212,20 +217,27 @@ class SpecParser {
     if (!std::isfinite(v)) fail(field, "must be a finite number");
     return v;
   }
-  std::uint64_t unsigned_integer(const json& j, const std::string& field, std::uint64_t max) const {
+  std::uint64_t unsigned_integer(const json& j, const std::string& field, std::uint64_t max,
+                                 std::uint64_t min = 0) const {
+    std::string range = "[";  // appended, not "[" + ...: GCC 12 warns falsely (-Wrestrict) on the latter
+    range += std::to_string(min);
+    range += ", ";
+    range += std::to_string(max);
+    range += "]";
     if (j.is_number_unsigned()) {
       const auto v = j.get<std::uint64_t>();
       if (v > max) fail(field, "must be at most " + std::to_string(max));
+      if (v < min) fail(field, "must be at least " + std::to_string(min));
       return v;
     }
-    if (j.is_number_integer()) fail(field, "must be >= 0");
+    if (j.is_number_integer()) fail(field, "must be a whole number in " + range);
     if (j.is_number_float()) {
       const double v = j.get<double>();
       // 1000.0 is 1000 (tools write floats); above 2^53 a float is no longer exact.
-      if (std::isfinite(v) && v >= 0 && v == std::floor(v) && v <= 9007199254740992.0 &&
+      if (std::isfinite(v) && v >= static_cast<double>(min) && v == std::floor(v) && v <= 9007199254740992.0 &&
           v <= static_cast<double>(max))
         return static_cast<std::uint64_t>(v);
-      fail(field, "must be a whole number in [0, " + std::to_string(max) + "]");
+      fail(field, "must be a whole number in " + range);
     }
     fail(field, "must be a whole number");
   }
@@ -647,6 +659,36 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, const std::string&
 
 std::string worst_case_file(const WorstCase& w) { return std::string(kWorstDir) + "/" + w.name() + ".json"; }
 
+namespace {
+
+// A worst-case file as a sweep names it: "<index>-<controller>-<plant>.json".
+bool is_case_file_name(const std::string& name) {
+  constexpr std::string_view kExt = ".json";
+  if (name.size() <= kExt.size() || name.compare(name.size() - kExt.size(), kExt.size(), kExt) != 0) return false;
+  std::size_t digits = 0;
+  while (digits < name.size() && name[digits] >= '0' && name[digits] <= '9') ++digits;
+  if (digits == 0 || digits >= name.size() || name[digits] != '-') return false;
+  const std::string rest = name.substr(digits + 1, name.size() - kExt.size() - digits - 1);
+  for (const std::string& c : controller_names())
+    for (const std::string& p : plant_names())
+      if (rest == c + "-" + p) return true;
+  return false;
+}
+
+// The case files of an earlier sweep into the same folder would pass for this
+// one's; any other file there is the user's and stays.
+void remove_earlier_cases(const std::string& dir, const std::set<std::string>& keep) {
+  std::error_code ec;
+  const fs::path worst_dir = fs::path(dir) / kWorstDir;
+  if (!fs::is_directory(worst_dir, ec)) return;
+  for (const auto& entry : fs::directory_iterator(worst_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (is_case_file_name(name) && !keep.count(name)) fs::remove(entry.path(), ec);
+  }
+}
+
+}  // namespace
+
 std::string replay_command(const WorstCase& w) {
   return "hitchpilot run " + worst_case_file(w) + " --controller " + w.controller + " --plant " + w.plant +
          " --out replay/" + w.name();
@@ -807,13 +849,7 @@ void write_sweep_output(const SweepInput& in, const ShardInfo& shard, const std:
     worst_names.insert(w.name() + ".json");
   }
   write_files_atomically(dir, files);
-  // Files of an earlier sweep into the same folder would pass for this one's.
-  std::error_code ec;
-  const fs::path worst_dir = fs::path(dir) / kWorstDir;
-  if (fs::is_directory(worst_dir, ec))
-    for (const auto& entry : fs::directory_iterator(worst_dir, ec))
-      if (entry.path().extension() == ".json" && !worst_names.count(entry.path().filename().string()))
-        fs::remove(entry.path(), ec);
+  remove_earlier_cases(dir, worst_names);
 }
 
 MergeSummary merge_sweep_dirs(const std::vector<std::string>& dirs, const std::string& out_dir) {
@@ -944,12 +980,7 @@ MergeSummary merge_sweep_dirs(const std::vector<std::string>& dirs, const std::s
     worst_names.insert(w.name() + ".json");
   }
   write_files_atomically(out_dir, files);
-  std::error_code ec;
-  const fs::path worst_dir = fs::path(out_dir) / kWorstDir;
-  if (fs::is_directory(worst_dir, ec))
-    for (const auto& entry : fs::directory_iterator(worst_dir, ec))
-      if (entry.path().extension() == ".json" && !worst_names.count(entry.path().filename().string()))
-        fs::remove(entry.path(), ec);
+  remove_earlier_cases(out_dir, worst_names);
   return out;
 }
 

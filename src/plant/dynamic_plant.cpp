@@ -73,6 +73,10 @@ DynamicPlant::Q axpy(const DynamicPlant::Q& q, const DynamicPlant::Q& d, double 
 }  // namespace
 
 DynamicParams resolve_dynamic_params(const VehicleGeometry& g, const DynamicPlantSettings& s) {
+  // The geometry and the stepping first: everything below derives from them.
+  (void)g.checked();
+  if (!(s.step_s > 0.0) || !std::isfinite(s.step_s)) bad("step", "must be > 0");
+  if (!(s.max_accel_mps2 > 0.0) || !std::isfinite(s.max_accel_mps2)) bad("max_accel", "must be > 0");
   const Preset pr = preset(s.preset);
   const double L1 = g.tractor_wheelbase_m, L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
   DynamicParams p;
@@ -131,8 +135,6 @@ DynamicParams resolve_dynamic_params(const VehicleGeometry& g, const DynamicPlan
 
 DynamicPlant::DynamicPlant(const VehicleGeometry& g, const DynamicPlantSettings& settings)
     : g_(g), settings_(settings), p_(resolve_dynamic_params(g, settings)) {
-  if (!(settings_.step_s > 0.0)) throw std::invalid_argument("step: must be > 0");
-  if (!(settings_.max_accel_mps2 > 0.0)) throw std::invalid_argument("max_accel: must be > 0");
   const double mu = p_.tire.friction;
   axles_.clear();
   axles_.push_back({0, g_.hitch_offset_m + g_.tractor_wheelbase_m, true,

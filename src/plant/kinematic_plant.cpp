@@ -2,13 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "hitchpilot/vehicle/steering_actuator.hpp"
 
 namespace hitchpilot {
 
 KinematicPlant::KinematicPlant(const VehicleGeometry& g, const Settings& settings)
-    : g_(g), settings_(settings) {}
+    : g_(g.checked()), settings_(settings) {
+  // The dynamic plants' field names, for the same two settings.
+  if (!(settings_.step_s > 0.0) || !std::isfinite(settings_.step_s))
+    throw std::invalid_argument("step: must be > 0");
+  if (!(settings_.max_accel_mps2 > 0.0) || !std::isfinite(settings_.max_accel_mps2))
+    throw std::invalid_argument("max_accel: must be > 0");
+}
 
 void KinematicPlant::reset(const VehicleState& s, double steer_rad, double speed_mps) {
   state_ = s;

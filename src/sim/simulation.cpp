@@ -68,6 +68,9 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
 
   const double offset = sc.predictive.tracking.control_offset_m;
   const double period = sc.control_period_s;
+  // The scenario reader refuses these; a Scenario filled in code is checked here.
+  if (!(period > 0.0) || !std::isfinite(period)) throw std::invalid_argument("control_period: must be > 0");
+  if (!(sc.duration_s >= 0.0) || !std::isfinite(sc.duration_s)) throw std::invalid_argument("duration: must be >= 0");
   plant.reset(initial_state(sc), sc.start.steer_rad, 0.0);
 
   auto truth = [&](double t) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace hitchpilot {
 
@@ -22,6 +23,11 @@ std::string VehicleGeometry::validate() const {
       (bad(*max_articulation_rad) || *max_articulation_rad <= 0.0 || *max_articulation_rad >= kPi))
     return "max_articulation: must be a finite number in (0, pi)";
   return {};
+}
+
+const VehicleGeometry& VehicleGeometry::checked() const {
+  if (const std::string why = validate(); !why.empty()) throw std::invalid_argument(why);
+  return *this;
 }
 
 double VehicleGeometry::max_curvature_per_m() const {

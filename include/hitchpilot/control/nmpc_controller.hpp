@@ -50,7 +50,7 @@ struct NmpcSolverOptions {
   /// where the last solve ended: one iteration is then typical.
   double warm_start_mu = 1e-8;
   bool exact_hessian = true;           ///< false: IPOPT's limited-memory quasi-Newton instead.
-  int print_level = 0;                 ///< IPOPT print_level (0: silent).
+  int print_level = 0;                 ///< IPOPT print_level, [0, 12] (0: silent; above, IPOPT logs to stdout).
 };
 
 struct NmpcParams {

@@ -20,7 +20,7 @@ class FigureError : public std::runtime_error {
 };
 
 struct FigureOptions {
-  std::string prefix;               ///< Put before each file name, e.g. "docking-".
+  std::string prefix;               ///< Put before each file name, e.g. "docking-"; no '/'.
   std::string title;                ///< Empty: made from the scenario names.
   bool titles = true;               ///< Whether figures carry a title (papers usually want none).
   std::vector<std::string> labels;  ///< One per run, or empty: run_labels().
@@ -37,8 +37,11 @@ std::vector<std::vector<Vec2>> vehicle_outline(const VehicleGeometry& g, double 
 
 /// Writes PREFIX{lateral-error,heading-error,path}.{svg,png} into out_dir
 /// (created if missing; files of those names are replaced) and returns the
-/// paths written. Throws FigureError when gnuplot is missing or fails, and
-/// std::runtime_error when out_dir cannot be written.
+/// paths written, all six or none replaced. Titles and labels are drawn with
+/// control characters as spaces. Throws std::invalid_argument for a prefix
+/// with '/' or an out_dir or prefix with a control character, FigureError
+/// when gnuplot is missing or fails, and std::runtime_error when out_dir
+/// cannot be written.
 std::vector<std::string> write_figures(const std::vector<RunData>& runs, const std::string& out_dir,
                                        const FigureOptions& options);
 

@@ -20,6 +20,10 @@ std::string human_summary(const RunSummary& summary);
 /// std::runtime_error naming the path on failure.
 void write_run_output(const RunResult& run, const std::string& dir);
 
+/// The same with the scenario file's text as DIR/scenario.json
+/// (kRunScenarioFile), in the same all-or-nothing set.
+void write_run_output(const RunResult& run, const std::string& dir, std::string_view scenario_json_text);
+
 /// Creates `dir` if needed and writes every (name, content) into it so that
 /// the set appears complete or not at all (temporary files, synced, then
 /// renamed; folders this call created are removed on failure). A name may
@@ -31,6 +35,11 @@ void write_files_atomically(const std::string& dir, const std::vector<std::pair<
 /// so a reader never sees a half-written file. Throws std::runtime_error
 /// naming the path on failure.
 void write_file_atomically(const std::string& path, std::string_view data);
+
+/// Removes the temporaries of the writes above that are in progress, for a
+/// SIGINT or SIGTERM handler (async-signal-safe: unlink() only), so that an
+/// interrupted command leaves neither a half-written file nor a temporary.
+void remove_pending_temporaries() noexcept;
 
 /// Name of the optional copy of the scenario in a run folder (the spec allows
 /// extra files): `hitchpilot report` and `plot` read the path and the vehicle

@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "hitchpilot/path/feasibility.hpp"
 #include "hitchpilot/scenario/scenario.hpp"
@@ -31,13 +32,28 @@ class ScenarioError : public std::runtime_error {
 /// docs/scenario-format-extensions.md). `source` names it in errors.
 Scenario parse_scenario(const std::string& json_text, const std::string& source);
 
+/// Checks a parsed scenario whose controller or plant was replaced since
+/// (`--controller`, `--plant`): everything parse_scenario checks that the
+/// new controller or plant adds (the NMPC's derived parameters, a plant's
+/// own limits). Throws ScenarioError naming `source` and the field.
+void check_scenario_runs(const Scenario& sc, const std::string& source);
+
 /// The feasibility findings of a valid scenario's path (check_feasibility
 /// with its vehicle, control point and controller limit). After
 /// parse_scenario only warnings remain. Throws PathError if the path cannot
 /// be built (never, for a parsed scenario).
 FeasibilityReport scenario_feasibility(const Scenario& sc);
 
-/// Reads and parses a file. Throws ScenarioError (field "file" when unreadable).
+/// The text of a scenario file, read once (a pipe or /dev/stdin too), at most
+/// the format's size limit. Throws ScenarioError (field "file").
+std::string read_scenario_text(const std::string& path);
+
+/// read_scenario_text, then parse_scenario. Throws ScenarioError (field
+/// "file" when unreadable).
 Scenario load_scenario_file(const std::string& path);
+
+/// `s` safe to print to a terminal: control characters as \xNN (a scenario
+/// name may hold any JSON string).
+std::string printable_text(std::string_view s);
 
 }  // namespace hitchpilot::io

@@ -49,6 +49,7 @@ class KinematicPlant final : public Plant {
     double step_s = 0.002;           ///< Integration step, finer than the control period.
     double max_accel_mps2 = 1.0;     ///< |dv/dt| limit of the drive and the brakes.
   };
+  /// Throws std::invalid_argument naming the field of a bad geometry or setting.
   KinematicPlant(const VehicleGeometry& g, const Settings& settings);
   std::string_view name() const override { return "kinematic"; }
   void reset(const VehicleState& s, double steer_rad, double speed_mps) override;

@@ -85,7 +85,8 @@ using ProgressCallback = std::function<void(double sim_time_s, double duration_s
 /// disturbances are applied to the plant in time order, each at the first
 /// control step with t >= its t_s, before that step's measurement (so the
 /// controller sees it at once, through any measurement delay); one with t_s
-/// beyond the end of the run is never applied.
+/// beyond the end of the run is never applied. Throws std::invalid_argument
+/// for a control_period that is not > 0 or a duration that is not >= 0.
 RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& controller, Plant& plant,
                           const ProgressCallback& progress = {});
 

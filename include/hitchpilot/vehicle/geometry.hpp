@@ -27,6 +27,10 @@ struct VehicleGeometry {
 
   /// Empty when valid, else the name of the first offending field and why.
   std::string validate() const;
+  /// *this, or std::invalid_argument with validate()'s message: for
+  /// constructors that derive parameters from the geometry before anything
+  /// else would check it (a bad length must be named, not the parameter it spoils).
+  const VehicleGeometry& checked() const;
 
   double max_curvature_per_m() const;
   /// The safe articulation range actually used (given or derived).

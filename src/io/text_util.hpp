@@ -1,0 +1,39 @@
+#pragma once
+// Text helpers the readers share: what may be printed of untrusted bytes, and
+// nlohmann's parse errors in words.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+namespace hitchpilot::io::detail {
+
+// Bytes that must not reach a terminal as they are (control characters, and
+// anything not ASCII in text that was never checked to be UTF-8) as \xNN.
+inline std::string printable(std::string_view s, bool keep_utf8) {
+  std::string out;
+  for (const char c : s) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b < 0x20 || b == 0x7f || (!keep_utf8 && b >= 0x80)) {
+      constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[b >> 4];
+      out += kHex[b & 0xf];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// The position and the reason, without nlohmann's "[json.exception.parse_error.101] "
+// tag (the library's error number means nothing to a user); printable, since
+// the message quotes the bytes last read.
+inline std::string parse_error_reason(const nlohmann::json::parse_error& e) {
+  std::string why = e.what();
+  if (const auto close = why.find("] "); why.rfind("[json.exception", 0) == 0 && close != std::string::npos)
+    why = why.substr(close + 2);
+  return printable(why, false);
+}
+
+}  // namespace hitchpilot::io::detail
