@@ -55,6 +55,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(hitchpilot_io
   src/io/scenario_json.cpp
   src/io/run_output.cpp
+  src/io/interrupt_cleanup.cpp
   src/io/comparison_output.cpp
   src/io/sweep_io.cpp
 )

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -250,28 +251,64 @@ TEST(Cli, AScenarioFromAPipeIsCopiedWhole) {
   EXPECT_TRUE(fs::exists(out / "trace.csv"));
 }
 
+// Starts `command` in the background, waits (no process forked per poll)
+// until a path matching `glob` exists, then sends SIGTERM. Prints
+// "status=S seen=0|1": seen=0 when the command ended before the path showed.
+// SIGTERM, not SIGINT: a shell's background job ignores SIGINT, and an
+// ignored signal stays ignored.
+std::string interrupt_script(const std::string& command, const std::string& glob) {
+  return command + " & pid=$!\n"
+                   "seen=0\n"
+                   "while kill -0 $pid 2>/dev/null; do\n"
+                   "  for f in " + glob + "; do if [ -e \"$f\" ]; then seen=1; fi; done\n"
+                   "  if [ $seen = 1 ]; then kill -TERM $pid; break; fi\n"
+                   "done\n"
+                   "wait $pid; echo \"status=$? seen=$seen\"\n";
+}
+
 TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
   TempDir tmp;
-  // Barely moving for 3000 s: a trace of tens of MB, so the write lasts long enough to be caught.
+  // Barely moving for 6000 s: a trace of about 50 MB, whose write lasts long enough to be caught.
   const fs::path scenario = write_file(
       tmp.path(), "long.json",
-      with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 3000.0"));
+      with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 6000.0"));
   const fs::path out = tmp.path() / "out";
   const std::string q_out = hitchpilot::test::shell_quote(out.string());
-  // SIGTERM, not SIGINT: a shell's background job ignores SIGINT, and an
-  // ignored signal stays ignored.
-  const std::string script = hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run " +
-                             hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out +
-                             " & pid=$!\n"
-                             "seen=0\n"
-                             "while kill -0 $pid 2>/dev/null; do\n"
-                             "  if ls " + q_out + "/*.tmp.* >/dev/null 2>&1; then seen=1; kill -TERM $pid; break; fi\n"
-                             "done\n"
-                             "wait $pid; echo \"status=$? seen=$seen\"\n";
-  const CliResult r = hitchpilot::test::run_program("/bin/sh", {"-c", script}, tmp.path());
-  if (r.out.find("seen=0") != std::string::npos) GTEST_SKIP() << "the run finished before its write was seen";
+  const CliResult r = hitchpilot::test::run_program(
+      "/bin/sh",
+      {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run " +
+                                  hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out,
+                              q_out + "/trace.csv.tmp.*")},
+      tmp.path());
+  if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
+    GTEST_SKIP() << "the run finished before its write was interrupted: " << r.out;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;  // 128 + SIGTERM
-  for (const auto& e : fs::directory_iterator(out)) ADD_FAILURE() << "left behind: " << e.path();
+  // Nothing at all, or (the signal held until the renames were done) the whole set.
+  std::vector<std::string> left;
+  if (fs::exists(out))
+    for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  if (!left.empty())
+    EXPECT_EQ(left, (std::vector<std::string>{"scenario.json", "summary.json", "trace.csv"}));
+}
+
+TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path run = tmp.path() / "run", figures = tmp.path() / "figures";
+  ASSERT_EQ(run_cli({"run", scenario.string(), "-q", "--out", run.string()}, tmp.path()).status, 0);
+  const std::string q_figures = hitchpilot::test::shell_quote(figures.string());
+  const CliResult r = hitchpilot::test::run_program(
+      "/bin/sh",
+      {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " plot " +
+                                  hitchpilot::test::shell_quote(run.string()) + " -q --out " + q_figures,
+                              q_figures + "/.hitchpilot-plot-*/figures.gp")},
+      tmp.path());
+  if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
+    GTEST_SKIP() << "the plot finished before it was interrupted: " << r.out;
+  EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;
+  for (const auto& e : fs::directory_iterator(figures))
+    EXPECT_NE(e.path().filename().string().rfind(".hitchpilot-plot-", 0), 0u) << "left behind: " << e.path();
 }
 
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
@@ -285,6 +322,23 @@ TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
     EXPECT_NE(r.err.find("is the run's own " + std::string(own)), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out)) << own;
   }
+  // However the two are written: absolute --out, --report relative to the working folder.
+  const CliResult relative = run_cli({"run", scenario.string(), "--out", out.string(), "--report",
+                                      fs::relative(out / "trace.csv", fs::current_path()).string()},
+                                     tmp.path());
+  EXPECT_EQ(relative.status, 2) << relative.err;
+  EXPECT_FALSE(fs::exists(out));
+  const CliResult input =
+      run_cli({"run", scenario.string(), "--out", out.string(), "--report", scenario.string()}, tmp.path());
+  EXPECT_EQ(input.status, 2);
+  EXPECT_NE(input.err.find("is the scenario file read"), std::string::npos) << input.err;
+  EXPECT_EQ(read_text(scenario), kGoodScenario);
+  const CliResult folder =
+      run_cli({"run", scenario.string(), "--out", out.string(), "--report", (tmp.path() / "nd").string() + "/"},
+              tmp.path());
+  EXPECT_EQ(folder.status, 2);
+  EXPECT_NE(folder.err.find("names a folder"), std::string::npos) << folder.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "nd"));
   const fs::path blocker = write_file(tmp.path(), "afile", "x");
   const CliResult under = run_cli(
       {"run", scenario.string(), "--out", out.string(), "--report", (blocker / "r.html").string()}, tmp.path());
@@ -347,10 +401,16 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
     EXPECT_NE(blocked.err.find(blocker.string() + " is not a folder"), std::string::npos)
         << command[0] << ": " << blocked.err;
   }
-  const CliResult none = run_cli({"compare", scenario.string(), "-c", ",,", "--out", (tmp.path() / "c").string()},
-                                 tmp.path());
-  EXPECT_EQ(none.status, 2);
-  EXPECT_NE(none.err.find("names no controller"), std::string::npos) << none.err;
+  for (const char* list : {",,", ""}) {
+    const CliResult none =
+        run_cli({"compare", scenario.string(), "-c", list, "--out", (tmp.path() / "c").string()}, tmp.path());
+    EXPECT_EQ(none.status, 2) << list;
+    EXPECT_NE(none.err.find("names no controller"), std::string::npos) << none.err;
+  }
+  const CliResult no_plant =
+      run_cli({"compare", scenario.string(), "--plant", "", "--out", (tmp.path() / "c").string()}, tmp.path());
+  EXPECT_EQ(no_plant.status, 2);
+  EXPECT_NE(no_plant.err.find("--plant: unknown plant"), std::string::npos) << no_plant.err;
   EXPECT_FALSE(fs::exists(tmp.path() / "c"));
 }
 
@@ -365,4 +425,9 @@ TEST(Cli, AControlCharacterInANameNeverReachesTheTerminal) {
   const CliResult r = run_cli({"run", scenario.string(), "--out", (tmp.path() / "o").string()}, tmp.path());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
+  const CliResult c =
+      run_cli({"compare", scenario.string(), "-c", "stanley", "--out", (tmp.path() / "c").string()}, tmp.path());
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_EQ(c.out.find('\x1b'), std::string::npos) << c.out;
+  EXPECT_EQ(read_text(tmp.path() / "c" / "comparison.md").find('\x1b'), std::string::npos);
 }

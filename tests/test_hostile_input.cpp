@@ -666,7 +666,7 @@ TEST(HostileApi, TheCascadesCheckTheirOwnParameters) {
     EXPECT_EQ(refusal([&] { (void)hitchpilot::make_controller(sc, path, "stanley-trailer"); }).rfind("stanley_trailer_gain: ", 0), 0u)
         << gain;
   }
-  for (double limit : {std::nan(""), -0.5, 0.0, 3.0}) {
+  for (double limit : {std::nan(""), -0.5, 0.0}) {
     hitchpilot::Scenario sc = base;
     sc.baseline.max_reference_articulation_rad = limit;
     for (const char* c : {"pure-pursuit-trailer", "stanley-trailer"})

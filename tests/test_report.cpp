@@ -454,7 +454,7 @@ TEST(PlotFigures, APrefixIsPartOfAFileNameAndTheSixAreReplacedTogether) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "run", figures = tmp.path() / "figures";
   make_run(kShortScenario, dir);
-  for (const char* prefix : {"../escape-", "sub/x-"}) {
+  for (const char* prefix : {"../escape-", "sub/x-", "a\x7f" "b"}) {
     const CliResult r = run_cli({"plot", dir.string(), "--out", figures.string(), "--prefix", prefix}, tmp.path());
     EXPECT_EQ(r.status, 2) << prefix;
     EXPECT_NE(r.err.find("--prefix"), std::string::npos) << r.err;
@@ -484,6 +484,13 @@ TEST(ReportCli, TheReportNeverReplacesWhatItReads) {
     EXPECT_NE(r.err.find("which the report reads"), std::string::npos) << r.err;
   }
   EXPECT_EQ(read_text(dir / "trace.csv"), trace);
+  // Nor the scenario given for the run.
+  const fs::path scenario = tmp.path() / "keep.json";
+  write_text(scenario, kShortScenario);
+  const CliResult r = run_cli({"report", dir.string(), "--scenario", scenario.string(), "--out", scenario.string()},
+                              tmp.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(read_text(scenario), kShortScenario);
 }
 
 TEST(ReportCli, AnotherScenarioThanTheRunsIsRefused) {

@@ -85,6 +85,10 @@ inline int check_output_file(const std::string& option, const std::string& file)
     print_error(option + ": must not be empty");
     return kExitInvalidInput;
   }
+  if (!std::filesystem::path(file).has_filename()) {
+    print_error(option + " " + file + ": names a folder; give the file to write");
+    return kExitInvalidInput;
+  }
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec)) {
     print_error(option + " " + file + ": is a folder; give the file to write");
@@ -96,8 +100,13 @@ inline int check_output_file(const std::string& option, const std::string& file)
 
 /// Whether two paths name the same file, existing or not.
 inline bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  // Absolute first: weakly_canonical leaves a path none of whose parts exist relative.
+  auto resolved = [](const std::filesystem::path& p, std::error_code& ec) {
+    const std::filesystem::path abs = std::filesystem::absolute(p, ec);
+    return ec ? abs : std::filesystem::weakly_canonical(abs, ec);
+  };
   std::error_code ea, eb;
-  const std::filesystem::path ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
+  const std::filesystem::path ca = resolved(a, ea), cb = resolved(b, eb);
   return !ea && !eb && ca == cb;
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -20,8 +21,8 @@ namespace {
 
 struct CompareOptions {
   std::vector<std::string> scenarios;
-  std::string controllers;
-  std::string plant;
+  // Empty when not given (all controllers, each scenario's plant); given, even as "", each must name something.
+  std::optional<std::string> controllers, plant;
   std::string out_dir;
   bool quiet = false;
 };
@@ -49,19 +50,20 @@ std::string machine_line() {
 int compare_command(const CompareOptions& o) {
   if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
   const std::vector<std::string> controllers =
-      o.controllers.empty() ? hitchpilot::controller_names() : split_commas(o.controllers);
+      o.controllers ? split_commas(*o.controllers) : hitchpilot::controller_names();
   const auto known = hitchpilot::controller_names();
   if (controllers.empty()) {
-    print_error("--controllers: \"" + o.controllers + "\" names no controller; known: " + join(known));
+    print_error("--controllers: \"" + *o.controllers + "\" names no controller; known: " + join(known));
     return kExitInvalidInput;
   }
+  const std::string plant = o.plant.value_or("");
   for (const std::string& c : controllers)
     if (!contains(known, c)) {
       print_error("--controllers: unknown controller \"" + c + "\"; known: " + join(known));
       return kExitInvalidInput;
     }
-  if (!o.plant.empty() && !contains(hitchpilot::plant_names(), o.plant)) {
-    print_error("--plant: unknown plant \"" + o.plant + "\"; known: " + join(hitchpilot::plant_names()));
+  if (o.plant && !contains(hitchpilot::plant_names(), plant)) {
+    print_error("--plant: unknown plant \"" + plant + "\"; known: " + join(hitchpilot::plant_names()));
     return kExitInvalidInput;
   }
   // Every input is checked before anything runs, so a typo in the last file
@@ -74,12 +76,12 @@ int compare_command(const CompareOptions& o) {
       for (const std::string& c : controllers) {
         hitchpilot::Scenario sc = scenarios.back();
         sc.controller = c;
-        if (!o.plant.empty()) sc.plant = o.plant;
+        if (o.plant) sc.plant = plant;
         try {
           hitchpilot::io::check_scenario_runs(sc, f);
         } catch (const hitchpilot::io::ScenarioError& e) {
           print_error(std::string(e.what()) + " (with the controller " + c +
-                      (o.plant.empty() ? "" : ", the plant " + o.plant) + ")");
+                      (o.plant ? ", the plant " + plant : "") + ")");
           return kExitInvalidInput;
         }
       }
@@ -102,7 +104,7 @@ int compare_command(const CompareOptions& o) {
           std::fprintf(stderr, "\r%s: %3.0f%%", label.c_str(), 100.0 * std::min(1.0, t / duration));
       };
       try {
-        rows.push_back(hitchpilot::compare_one(sc, c, o.plant, progress));
+        rows.push_back(hitchpilot::compare_one(sc, c, plant, progress));
       } catch (const std::invalid_argument& e) {
         if (show_progress) std::fprintf(stderr, "\n");
         print_error(o.scenarios[i] + ": " + c + ": " + e.what());

@@ -56,6 +56,10 @@ bool labels_match(const ReportCommandOptions& o) {
 int report_command(const ReportCommandOptions& o) {
   if (!labels_match(o)) return kExitInvalidInput;
   if (const int status = check_output_file("--out", o.out); status != kExitOk) return status;
+  if (!o.scenario.empty() && same_file(o.out, o.scenario)) {
+    print_error("--out " + o.out + ": is the --scenario file, which the report reads; give another file");
+    return kExitInvalidInput;
+  }
   for (const std::string& dir : o.run_dirs)
     for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
       if (same_file(o.out, std::filesystem::path(dir) / own)) {
@@ -92,8 +96,7 @@ int report_command(const ReportCommandOptions& o) {
 int plot_command(const ReportCommandOptions& o) {
   if (!labels_match(o)) return kExitInvalidInput;
   if (const int status = check_output_folder("--out", o.out); status != kExitOk) return status;
-  if (o.prefix.find('/') != std::string::npos ||
-      std::any_of(o.prefix.begin(), o.prefix.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; })) {
+  if (o.prefix.find('/') != std::string::npos || hitchpilot::io::printable_text(o.prefix) != o.prefix) {
     print_error("--prefix " + hitchpilot::io::printable_text(o.prefix) +
                 ": must be part of a file name (no '/' or control character)");
     return kExitInvalidInput;
@@ -109,7 +112,8 @@ int plot_command(const ReportCommandOptions& o) {
   try {
     written = hitchpilot::io::write_figures(runs, o.out, options);
   } catch (const std::invalid_argument& e) {
-    print_error(std::string("--out: ") + e.what());
+    // The prefix was checked above: what is left is the folder's name.
+    print_error("--out " + hitchpilot::io::printable_text(o.out) + ": contains a control character");
     return kExitInvalidInput;
   } catch (const std::exception& e) {
     print_error(e.what());

@@ -23,15 +23,27 @@ struct RunOptions {
   bool quiet = false;
 };
 
-int run_command(const RunOptions& o) {
+// --out and --report, before the simulation: 0, or the status to stop with.
+int check_outputs(const RunOptions& o) {
   if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
-  if (o.report_file) {
-    if (const int status = check_output_file("--report", *o.report_file); status != kExitOk) return status;
-    for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
-      if (same_file(*o.report_file, std::filesystem::path(o.out_dir) / own)) {
-        print_error("--report " + *o.report_file + ": is the run's own " + own + "; give another file");
-        return kExitInvalidInput;
-      }
+  if (!o.report_file) return kExitOk;
+  if (const int status = check_output_file("--report", *o.report_file); status != kExitOk) return status;
+  if (same_file(*o.report_file, o.scenario_path)) {
+    print_error("--report " + *o.report_file + ": is the scenario file read; give another file");
+    return kExitInvalidInput;
+  }
+  for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
+    if (same_file(*o.report_file, std::filesystem::path(o.out_dir) / own)) {
+      print_error("--report " + *o.report_file + ": is the run's own " + own + "; give another file");
+      return kExitInvalidInput;
+    }
+  return kExitOk;
+}
+
+int run_command(const RunOptions& o) {
+  if (o.out_dir.empty()) {
+    print_error("--out: must not be empty");
+    return kExitInvalidInput;
   }
   // Read once: the copy in the run folder is the text parsed, even from a pipe.
   std::string text;
@@ -73,6 +85,8 @@ int run_command(const RunOptions& o) {
       return kExitInvalidInput;
     }
   }
+
+  if (const int status = check_outputs(o); status != kExitOk) return status;
 
   hitchpilot::RunResult result;
   try {

@@ -166,10 +166,10 @@ std::unique_ptr<TrackingController> make_baseline_controller(std::string_view na
   check(!p.stanley_trailer_gain_per_s ||
             (std::isfinite(*p.stanley_trailer_gain_per_s) && *p.stanley_trailer_gain_per_s > 0.0),
         "stanley_trailer_gain", "must be > 0");
+  // Above the vehicle's safe range it limits nothing the jackknife check does not.
   check(!p.max_reference_articulation_rad ||
-            (std::isfinite(*p.max_reference_articulation_rad) && *p.max_reference_articulation_rad > 0.0 &&
-             *p.max_reference_articulation_rad <= g.max_articulation()),
-        "max_reference_articulation", "must be in (0, the vehicle's max_articulation]");
+            (std::isfinite(*p.max_reference_articulation_rad) && *p.max_reference_articulation_rad > 0.0),
+        "max_reference_articulation", "must be > 0");
   using TL = TractorLaw;
   using TC = TrailerCascade;
   if (name == "pure-pursuit") return std::make_unique<TL>(TL::Kind::kPurePursuit, g, path, p);

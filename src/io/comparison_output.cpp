@@ -5,6 +5,7 @@
 #include <set>
 
 #include "hitchpilot/io/run_output.hpp"
+#include "text_util.hpp"
 
 namespace hitchpilot::io {
 
@@ -54,7 +55,8 @@ std::string comparison_markdown(const std::vector<ComparisonRow>& rows, const st
   std::string out;
   for (const std::string& name : order) {
     const auto& list = by_scenario[name];
-    out += "#### " + name + " (plant: " + list.front()->summary.plant + ")\n\n";
+    // The name is any JSON string: the Markdown gets no control character.
+    out += "#### " + detail::printable(name, true) + " (plant: " + list.front()->summary.plant + ")\n\n";
     out +=
         "| controller | outcome | lateral rms / max / steady / final (mm) | heading rms / steady / final (mrad) | "
         "corrections | steer rate rms (rad/s) | call median / p99 (us) |\n";

@@ -20,6 +20,9 @@
 
 extern char** environ;
 
+#include "interrupt_cleanup.hpp"
+#include "text_util.hpp"
+
 namespace hitchpilot::io {
 
 namespace {
@@ -206,6 +209,7 @@ void run_gnuplot(const std::string& program, const fs::path& script, const fs::p
   if (rc != 0)
     throw FigureError("cannot start " + program + ": " + std::strerror(rc) +
                       (rc == ENOENT ? " (install Debian's gnuplot-nox, e.g. with scripts/setup-deps.sh)" : ""));
+  const detail::PendingChild child(pid);  // an interrupt stops it before emptying its folder
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) throw FigureError("waiting for " + program + ": " + std::strerror(errno));
@@ -219,6 +223,8 @@ void run_gnuplot(const std::string& program, const fs::path& script, const fs::p
   }
 }
 
+// The working folder, and every file made in it, are removed by an interrupt
+// too (remove_pending_temporaries): at() names each file before it is made.
 class TempFolder {
  public:
   explicit TempFolder(const fs::path& parent) {
@@ -227,6 +233,7 @@ class TempFolder {
       throw std::runtime_error("cannot create a temporary folder in " + parent.string() + ": " +
                                std::strerror(errno));
     path_ = templ;
+    pending_.emplace_back(path_, detail::PendingKind::kFolder);
   }
   ~TempFolder() {
     std::error_code ec;
@@ -235,9 +242,15 @@ class TempFolder {
   TempFolder(const TempFolder&) = delete;
   TempFolder& operator=(const TempFolder&) = delete;
   const fs::path& path() const { return path_; }
+  fs::path at(const std::string& name) {
+    fs::path p = path_ / name;
+    pending_.emplace_back(p, detail::PendingKind::kFile);
+    return p;
+  }
 
  private:
   fs::path path_;
+  std::vector<detail::PendingPath> pending_;
 };
 
 // The terminals each figure is drawn with: a vector file for papers, a
@@ -297,9 +310,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
                                 std::to_string(runs.size()) + " runs");
   if (out_dir.empty()) throw std::runtime_error("output folder: empty path");
   if (has_control_character(out_dir))
-    throw std::invalid_argument("output folder " + out_dir + ": contains a control character");
+    throw std::invalid_argument("output folder " + detail::printable(out_dir, true) + ": contains a control character");
   if (options.prefix.find('/') != std::string::npos || has_control_character(options.prefix))
-    throw std::invalid_argument("prefix \"" + options.prefix +
+    throw std::invalid_argument("prefix \"" + detail::printable(options.prefix, true) +
                                 "\": must be part of a file name (no '/' or control character)");
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -307,7 +320,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
 
   // Everything is drawn in a private folder inside out_dir and renamed into
   // place at the end: a failure leaves no half-drawn figure behind.
-  const TempFolder tmp(out_dir);
+  TempFolder tmp(out_dir);
   const fs::path& work = tmp.path();
   const std::string title = options.title.empty() ? default_title(runs) : options.title;
   constexpr double kCentimetresPerMetre = 100.0, kDegreesPerRadian = 180.0 / kPi;
@@ -315,9 +328,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   Bounds bounds;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string k = std::to_string(i);
-    write_text(work / ("run" + k + "-lateral.dat"), time_series_file(runs[i], kCentimetresPerMetre, true));
-    write_text(work / ("run" + k + "-heading.dat"), time_series_file(runs[i], kDegreesPerRadian, false));
-    write_text(work / ("run" + k + "-trail.dat"), trail_file(runs[i], bounds));
+    write_text(tmp.at("run" + k + "-lateral.dat"), time_series_file(runs[i], kCentimetresPerMetre, true));
+    write_text(tmp.at("run" + k + "-heading.dat"), time_series_file(runs[i], kDegreesPerRadian, false));
+    write_text(tmp.at("run" + k + "-trail.dat"), trail_file(runs[i], bounds));
   }
   std::string path_text, goal_text;
   // Paths of different scenarios are all drawn; the same one only once.
@@ -331,8 +344,8 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     for (const auto& seg : sample_path(Path(run.scenario.path), 0.1)) path_text += polyline_block(seg, bounds);
     goal_text += polyline_block(goal_polygon(run), bounds);
   }
-  write_text(work / "path.dat", path_text);
-  write_text(work / "goal.dat", goal_text);
+  write_text(tmp.at("path.dat"), path_text);
+  write_text(tmp.at("goal.dat"), goal_text);
 
   // Equal axes show the maneuver as it is, bodies included; a path much
   // longer than wide (a long straight) would shrink to a line, so there the
@@ -346,8 +359,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   const double aspect = span_x > 0 && span_y > 0 ? span_y / span_x : 1.0;
   const bool equal_axes = aspect > 0.12 && aspect < 8.0;
   const Bounds& shown = equal_axes ? with_bodies : bounds;
-  write_text(work / "start.dat", start_outline);
-  for (std::size_t i = 0; i < runs.size(); ++i) write_text(work / ("run" + std::to_string(i) + "-end.dat"), end_outlines[i]);
+  write_text(tmp.at("start.dat"), start_outline);
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    write_text(tmp.at("run" + std::to_string(i) + "-end.dat"), end_outlines[i]);
   // With equal axes 4 % of the larger span around everything, the same on
   // all sides; else a margin of each axis's own span.
   const double pad_x_m = 0.04 * std::max(equal_axes ? std::max(span_x, span_y) : shown.max_x - shown.min_x, 1.0);
@@ -390,7 +404,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
                                                 0.55 * term.height_px, 2.2 * term.height_px));
       }
       gp << "\n# --- " << file << "\n" << term.setup << " size " << width_px << "," << height_px << "\n"
-         << "set output " << quoted((work / file).string()) << "\n"
+         << "set output " << quoted(tmp.at(file).string()) << "\n"
          << "unset object\nunset title\n";
       if (figure == "path") {
         if (options.titles) gp << "set title " << quoted(title + ": path of the control point") << "\n";
@@ -453,9 +467,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     }
   }
   gp << "set output\n";
-  const fs::path script = work / "figures.gp";
+  const fs::path script = tmp.at("figures.gp");
   write_text(script, gp.str());
-  run_gnuplot(options.gnuplot, script, work / "gnuplot.log");
+  run_gnuplot(options.gnuplot, script, tmp.at("gnuplot.log"));
 
   // A target that cannot be replaced (a folder of that name) is found before
   // any figure moves, so the six are replaced together or not at all.
@@ -463,6 +477,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     if (fs::is_directory(fs::path(out_dir) / file, ec))
       throw std::runtime_error("cannot replace " + (fs::path(out_dir) / file).string() + ": it is a folder");
   std::vector<std::string> paths;
+  const detail::SignalsHeld held;  // the six renames complete before an interrupt is taken
   for (const std::string& file : written) {
     const fs::path target = fs::path(out_dir) / file;
     fs::rename(work / file, target, ec);

@@ -2,7 +2,6 @@
 
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -19,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "interrupt_cleanup.hpp"
 #include "text_util.hpp"
 
 namespace hitchpilot::io {
@@ -94,48 +94,16 @@ nlohmann::ordered_json stats_json(const ErrorStats& s) {
 std::string errno_text(int err) { return std::strerror(err); }
 
 // A file written in full under a temporary name, renamed into place by commit().
-// The temporaries being written, for remove_pending_temporaries() in a signal
-// handler: fixed slots of plain memory, so the handler only reads lock-free
-// atomics and calls unlink(), both async-signal-safe. A temporary that finds
-// no slot (more than kPendingSlots at once, or a path too long) is written
-// all the same, untracked.
-constexpr std::size_t kPendingSlots = 64;
-struct PendingSlot {
-  std::atomic<int> state{0};  // 0 free, 1 being filled, 2 holds a temporary's path
-  char path[4096];
-};
-static_assert(std::atomic<int>::is_always_lock_free);
-PendingSlot g_pending[kPendingSlots];
-
-int track_temporary(const fs::path& p) {
-  const std::string& s = p.native();
-  if (s.size() >= sizeof g_pending[0].path) return -1;
-  for (std::size_t i = 0; i < kPendingSlots; ++i) {
-    int expected = 0;
-    if (!g_pending[i].state.compare_exchange_strong(expected, 1)) continue;
-    std::memcpy(g_pending[i].path, s.c_str(), s.size() + 1);
-    g_pending[i].state.store(2);
-    return static_cast<int>(i);
-  }
-  return -1;
-}
-
-void untrack_temporary(int slot) {
-  if (slot >= 0) g_pending[slot].state.store(0);
-}
-
 class TempFile {
  public:
   TempFile(fs::path final_path) : final_(std::move(final_path)) {
     // The pid keeps two concurrent runs into one folder from sharing a temporary.
     temp_ = final_;
     temp_ += ".tmp." + std::to_string(static_cast<long>(::getpid()));
-    slot_ = track_temporary(temp_);
+    // Tracked before it exists: an interrupt between the two leaves nothing either.
+    pending_ = detail::PendingPath(temp_, detail::PendingKind::kFile);
     file_ = std::fopen(temp_.c_str(), "wb");
-    if (!file_) {
-      untrack_temporary(slot_);
-      throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
-    }
+    if (!file_) throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
   }
   TempFile(const TempFile&) = delete;
   TempFile& operator=(const TempFile&) = delete;
@@ -145,7 +113,6 @@ class TempFile {
       std::error_code ec;
       fs::remove(temp_, ec);
     }
-    untrack_temporary(slot_);
   }
 
   void write(std::string_view data) {
@@ -169,8 +136,7 @@ class TempFile {
     if (ec) throw std::runtime_error("cannot rename " + temp_.string() + " to " + final_.string() + ": " +
                                      ec.message());
     committed_ = true;
-    untrack_temporary(slot_);
-    slot_ = -1;
+    pending_.release();
   }
 
   const fs::path& final_path() const { return final_; }
@@ -179,7 +145,7 @@ class TempFile {
   fs::path final_, temp_;
   std::FILE* file_ = nullptr;
   bool committed_ = false;
-  int slot_ = -1;
+  detail::PendingPath pending_;
 };
 
 }  // namespace
@@ -255,6 +221,9 @@ void in_output_folder(const std::string& dir, Body&& body) {
     created.push_back(p);
     if (p == p.parent_path()) break;
   }
+  // Removed by an interrupt too, while empty.
+  std::vector<detail::PendingPath> pending;
+  for (const fs::path& p : created) pending.emplace_back(p, detail::PendingKind::kFolder);
   try {
     std::error_code ec;
     fs::create_directories(root, ec);
@@ -269,8 +238,10 @@ void in_output_folder(const std::string& dir, Body&& body) {
 }
 
 // Renames every finished temporary into place; if one rename fails, the files
-// already renamed are removed, so the set appears whole or not at all.
+// already renamed are removed, so the set appears whole or not at all. An
+// interrupt waits until the renames are done.
 void commit_all(std::vector<TempFile*> files) {
+  const detail::SignalsHeld held;
   std::size_t done = 0;
   try {
     for (; done < files.size(); ++done) files[done]->commit();
@@ -331,10 +302,13 @@ void write_files_atomically(const std::string& dir,
     // Sub-folders a name asks for ("worst/3.json") are made here and, like
     // the root, removed again if the set cannot be written whole.
     std::vector<fs::path> made;
+    std::vector<detail::PendingPath> pending;  // and by an interrupt, while empty
     try {
       for (const auto& file : files) {
-        for (fs::path p = (root / file.first).parent_path(); p != root && !fs::exists(p); p = p.parent_path())
+        for (fs::path p = (root / file.first).parent_path(); p != root && !fs::exists(p); p = p.parent_path()) {
           made.push_back(p);
+          pending.emplace_back(p, detail::PendingKind::kFolder);
+        }
         std::error_code ec;
         fs::create_directories((root / file.first).parent_path(), ec);
         if (ec) throw std::runtime_error("cannot create " + (root / file.first).parent_path().string() + ": " +
@@ -355,11 +329,6 @@ void write_file_atomically(const std::string& path, std::string_view data) {
   file.write(data);
   file.finish();
   file.commit();
-}
-
-void remove_pending_temporaries() noexcept {
-  for (PendingSlot& slot : g_pending)
-    if (slot.state.load() == 2) ::unlink(slot.path);
 }
 
 void write_run_scenario(const std::string& scenario_json_text, const std::string& dir) {
