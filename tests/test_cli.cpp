@@ -272,7 +272,7 @@ TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
   const fs::path scenario = write_file(
       tmp.path(), "long.json",
       with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 6000.0"));
-  const fs::path out = tmp.path() / "out";
+  const fs::path made = tmp.path() / "new", out = made / "out";  // two folders for the run to make
   const std::string q_out = hitchpilot::test::shell_quote(out.string());
   const CliResult r = hitchpilot::test::run_program(
       "/bin/sh",
@@ -283,13 +283,16 @@ TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
   if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
     GTEST_SKIP() << "the run finished before its write was interrupted: " << r.out;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;  // 128 + SIGTERM
-  // Nothing at all, or (the signal held until the renames were done) the whole set.
+  // Nothing at all, not even the folders it made, or (the signal held until
+  // the renames were done) the whole set.
+  if (!fs::exists(out)) {
+    EXPECT_FALSE(fs::exists(made));
+    return;
+  }
   std::vector<std::string> left;
-  if (fs::exists(out))
-    for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
   std::sort(left.begin(), left.end());
-  if (!left.empty())
-    EXPECT_EQ(left, (std::vector<std::string>{"scenario.json", "summary.json", "trace.csv"}));
+  EXPECT_EQ(left, (std::vector<std::string>{"scenario.json", "summary.json", "trace.csv"}));
 }
 
 TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
@@ -307,8 +310,8 @@ TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
   if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
     GTEST_SKIP() << "the plot finished before it was interrupted: " << r.out;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;
-  for (const auto& e : fs::directory_iterator(figures))
-    EXPECT_NE(e.path().filename().string().rfind(".hitchpilot-plot-", 0), 0u) << "left behind: " << e.path();
+  // The folder plot made for the figures goes too, once empty.
+  EXPECT_FALSE(fs::exists(figures));
 }
 
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
@@ -322,12 +325,23 @@ TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
     EXPECT_NE(r.err.find("is the run's own " + std::string(own)), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out)) << own;
   }
-  // However the two are written: absolute --out, --report relative to the working folder.
-  const CliResult relative = run_cli({"run", scenario.string(), "--out", out.string(), "--report",
-                                      fs::relative(out / "trace.csv", fs::current_path()).string()},
-                                     tmp.path());
+  // However the two are written: absolute --out, --report relative to the
+  // working folder, neither existing yet.
+  const CliResult relative = hitchpilot::test::run_program(
+      "/bin/sh",
+      {"-c", "cd " + hitchpilot::test::shell_quote(tmp.path().string()) + " && " +
+                 hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run line.json --out " +
+                 hitchpilot::test::shell_quote(out.string()) + " --report out/trace.csv"},
+      tmp.path());
   EXPECT_EQ(relative.status, 2) << relative.err;
   EXPECT_FALSE(fs::exists(out));
+  // Nor the run folder, or a folder holding it.
+  for (const fs::path& report : {out, tmp.path(), out / ".", out / "sub" / ".."}) {
+    const CliResult r =
+        run_cli({"run", scenario.string(), "--out", out.string(), "--report", report.string()}, tmp.path());
+    EXPECT_EQ(r.status, 2) << report;
+    EXPECT_FALSE(fs::exists(out)) << report;
+  }
   const CliResult input =
       run_cli({"run", scenario.string(), "--out", out.string(), "--report", scenario.string()}, tmp.path());
   EXPECT_EQ(input.status, 2);
@@ -401,6 +415,12 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
     EXPECT_NE(blocked.err.find(blocker.string() + " is not a folder"), std::string::npos)
         << command[0] << ": " << blocked.err;
   }
+  // A dangling symbolic link is the user's: refused, and left in place.
+  const fs::path link = tmp.path() / "dangling";
+  fs::create_symlink(tmp.path() / "nowhere", link);
+  const CliResult dangling = run_cli({"run", scenario.string(), "--out", link.string()}, tmp.path());
+  EXPECT_EQ(dangling.status, 1) << dangling.err;
+  EXPECT_TRUE(fs::is_symlink(link));
   for (const char* list : {",,", ""}) {
     const CliResult none =
         run_cli({"compare", scenario.string(), "-c", list, "--out", (tmp.path() / "c").string()}, tmp.path());

@@ -425,7 +425,11 @@ TEST(PlotFigures, WithoutGnuplotSaysWhatToInstallAndLeavesNothing) {
   } catch (const hitchpilot::io::FigureError& e) {
     EXPECT_NE(std::string(e.what()).find("gnuplot-nox"), std::string::npos) << e.what();
   }
-  EXPECT_TRUE(fs::is_empty(figures));
+  EXPECT_FALSE(fs::exists(figures)) << "the folder made for the figures is removed again";
+  // A gnuplot that fails: the same, for folders made at any depth.
+  options.gnuplot = "false";
+  EXPECT_THROW(hitchpilot::io::write_figures({run}, (figures / "sub").string(), options), hitchpilot::io::FigureError);
+  EXPECT_FALSE(fs::exists(figures));
 }
 
 TEST(PlotFigures, TextFromTheUserCannotRunGnuplotCommands) {

@@ -78,36 +78,54 @@ inline int check_output_folder(const std::string& option, const std::string& dir
   return kExitOk;
 }
 
-/// The same for an output file: not empty, not a folder, and its nearest
-/// existing parent a folder.
+/// The same for an output file: not empty and not naming a folder (exit 2),
+/// and its nearest existing parent a folder (exit 1).
 inline int check_output_file(const std::string& option, const std::string& file) {
   if (file.empty()) {
     print_error(option + ": must not be empty");
     return kExitInvalidInput;
   }
-  if (!std::filesystem::path(file).has_filename()) {
+  const std::filesystem::path name = std::filesystem::path(file).filename();
+  if (name.empty() || name == "." || name == "..") {
     print_error(option + " " + file + ": names a folder; give the file to write");
     return kExitInvalidInput;
   }
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec)) {
     print_error(option + " " + file + ": is a folder; give the file to write");
-    return kExitFailure;
+    return kExitInvalidInput;
   }
   const std::filesystem::path parent = std::filesystem::path(file).parent_path();
   return parent.empty() ? kExitOk : check_output_folder(option, parent.string()) == kExitOk ? kExitOk : kExitFailure;
 }
 
+namespace detail {
+// p made absolute, with symbolic links and dot segments resolved as far as it
+// exists; where that fails, p as written, normalised.
+inline std::filesystem::path resolved(const std::filesystem::path& p) {
+  std::error_code ec;
+  // Absolute first: weakly_canonical leaves a path none of whose parts exist relative.
+  const std::filesystem::path abs = std::filesystem::absolute(p, ec);
+  if (ec) return p.lexically_normal();
+  std::filesystem::path out = std::filesystem::weakly_canonical(abs, ec);
+  return ec ? abs.lexically_normal() : out;
+}
+}  // namespace detail
+
 /// Whether two paths name the same file, existing or not.
 inline bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
-  // Absolute first: weakly_canonical leaves a path none of whose parts exist relative.
-  auto resolved = [](const std::filesystem::path& p, std::error_code& ec) {
-    const std::filesystem::path abs = std::filesystem::absolute(p, ec);
-    return ec ? abs : std::filesystem::weakly_canonical(abs, ec);
-  };
-  std::error_code ea, eb;
-  const std::filesystem::path ca = resolved(a, ea), cb = resolved(b, eb);
-  return !ea && !eb && ca == cb;
+  return detail::resolved(a) == detail::resolved(b);
+}
+
+/// Whether `inner` is `outer` or lies inside it, existing or not.
+inline bool within(const std::filesystem::path& inner, const std::filesystem::path& outer) {
+  const std::filesystem::path i = detail::resolved(inner), o = detail::resolved(outer);
+  auto ii = i.begin();
+  for (auto oi = o.begin(); oi != o.end(); ++oi, ++ii) {
+    if (oi->empty() && std::next(oi) == o.end()) break;  // a trailing separator
+    if (ii == i.end() || *ii != *oi) return false;
+  }
+  return true;
 }
 
 

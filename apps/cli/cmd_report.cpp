@@ -80,8 +80,6 @@ int report_command(const ReportCommandOptions& o) {
     return kExitFailure;
   }
   try {
-    const std::filesystem::path parent = std::filesystem::path(o.out).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent);
     hitchpilot::io::write_file_atomically(o.out, html);
   } catch (const std::exception& e) {
     print_error("--out " + o.out + ": " + e.what());
@@ -112,8 +110,7 @@ int plot_command(const ReportCommandOptions& o) {
   try {
     written = hitchpilot::io::write_figures(runs, o.out, options);
   } catch (const std::invalid_argument& e) {
-    // The prefix was checked above: what is left is the folder's name.
-    print_error("--out " + hitchpilot::io::printable_text(o.out) + ": contains a control character");
+    print_error(std::string("--out: ") + e.what());
     return kExitInvalidInput;
   } catch (const std::exception& e) {
     print_error(e.what());

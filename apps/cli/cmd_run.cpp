@@ -28,6 +28,10 @@ int check_outputs(const RunOptions& o) {
   if (const int status = check_output_folder("--out", o.out_dir); status != kExitOk) return status;
   if (!o.report_file) return kExitOk;
   if (const int status = check_output_file("--report", *o.report_file); status != kExitOk) return status;
+  if (within(o.out_dir, *o.report_file)) {
+    print_error("--report " + *o.report_file + ": is the run folder or holds it; give a file beside or inside it");
+    return kExitInvalidInput;
+  }
   if (same_file(*o.report_file, o.scenario_path)) {
     print_error("--report " + *o.report_file + ": is the scenario file read; give another file");
     return kExitInvalidInput;
@@ -111,8 +115,6 @@ int run_command(const RunOptions& o) {
       const std::vector<hitchpilot::io::RunData> runs = {hitchpilot::io::read_run_dir(o.out_dir)};
       hitchpilot::io::ReportOptions options;
       options.generator = "hitchpilot " HITCHPILOT_VERSION;
-      const std::filesystem::path parent = std::filesystem::path(*o.report_file).parent_path();
-      if (!parent.empty()) std::filesystem::create_directories(parent);
       hitchpilot::io::write_file_atomically(*o.report_file, hitchpilot::io::report_html(runs, options));
     } catch (const std::exception& e) {
       print_error("--report " + *o.report_file + ": " + e.what());

@@ -26,7 +26,7 @@ void on_interrupt(int sig) {
 void remove_temporaries_on_interrupt() {
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
-  sigemptyset(&sa.sa_mask);
+  sigfillset(&sa.sa_mask);  // one cleanup at a time
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
     // A signal the caller ignores (nohup, a background job) stays ignored.
     struct sigaction old {};

@@ -1,6 +1,7 @@
 #include "hitchpilot/io/figures.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <stdlib.h>
 #include <sys/wait.h>
@@ -13,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "hitchpilot/io/report_html.hpp"
@@ -204,15 +206,32 @@ void run_gnuplot(const std::string& program, const fs::path& script, const fs::p
   std::string arg0 = program, arg1 = script.string();
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
   pid_t pid = 0;
-  const int rc = ::posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv, environ);
+  int rc = 0;
+  std::optional<detail::PendingChild> child;  // an interrupt stops it before emptying its folder
+  {
+    // gnuplot starts with the signal mask of before the hold, not the hold's.
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    sigset_t mask;
+    pthread_sigmask(SIG_SETMASK, nullptr, &mask);
+    posix_spawnattr_setsigmask(&attr, &mask);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+    const detail::SignalsHeld held;  // no interrupt between the start and the registration
+    rc = ::posix_spawnp(&pid, program.c_str(), &actions, &attr, argv, environ);
+    if (rc == 0) child.emplace(pid);
+    posix_spawnattr_destroy(&attr);
+  }
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0)
     throw FigureError("cannot start " + program + ": " + std::strerror(rc) +
                       (rc == ENOENT ? " (install Debian's gnuplot-nox, e.g. with scripts/setup-deps.sh)" : ""));
-  const detail::PendingChild child(pid);  // an interrupt stops it before emptying its folder
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) throw FigureError("waiting for " + program + ": " + std::strerror(errno));
+    if (errno != EINTR) {
+      child.reset();
+      throw FigureError("waiting for " + program + ": " + std::strerror(errno));
+    }
+  child.reset();  // reaped: its pid may be another process's from now on
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::ifstream in(log);
     std::ostringstream text;
@@ -315,8 +334,8 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     throw std::invalid_argument("prefix \"" + detail::printable(options.prefix, true) +
                                 "\": must be part of a file name (no '/' or control character)");
   std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec || !fs::is_directory(out_dir)) throw std::runtime_error("cannot create " + out_dir + ": " + ec.message());
+  // Removed again, while empty, if no figure gets there.
+  detail::MadeFolders made(out_dir);
 
   // Everything is drawn in a private folder inside out_dir and renamed into
   // place at the end: a failure leaves no half-drawn figure behind.
@@ -485,6 +504,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
                                      ec.message());
     paths.push_back(target.string());
   }
+  made.keep();
   return paths;
 }
 

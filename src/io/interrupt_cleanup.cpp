@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "hitchpilot/io/run_output.hpp"
 
@@ -73,11 +75,37 @@ void PendingPath::release() noexcept {
   slot_ = nullptr;
 }
 
+MadeFolders::MadeFolders(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (fs::path p = dir; !p.empty() && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path()) {
+    made_.push_back(p);
+    pending_.emplace_back(p, PendingKind::kFolder);
+    if (p == p.parent_path()) break;
+  }
+  try {
+    fs::create_directories(dir, ec);
+    if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+    if (!fs::is_directory(dir, ec)) throw std::runtime_error(dir.string() + " exists and is not a folder");
+  } catch (...) {
+    remove_made();  // a throwing constructor gets no destructor call
+    throw;
+  }
+}
+
+MadeFolders::~MadeFolders() { remove_made(); }
+
+void MadeFolders::remove_made() noexcept {
+  std::error_code ec;
+  for (const std::filesystem::path& p : made_) std::filesystem::remove(p, ec);  // only succeeds while empty
+  made_.clear();
+}
+
 PendingChild::PendingChild(pid_t pid) noexcept { g_child.store(pid); }
 PendingChild::~PendingChild() { g_child.store(0); }
 
 SignalsHeld::SignalsHeld() noexcept {
-  static_assert(sizeof(sigset_t) <= sizeof(old_));
+  static_assert(sizeof(sigset_t) <= sizeof(old_) && alignof(sigset_t) <= 8);
   sigset_t held;
   sigemptyset(&held);
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&held, sig);

@@ -8,6 +8,7 @@
 #include <sys/types.h>
 
 #include <filesystem>
+#include <vector>
 
 namespace hitchpilot::io::detail {
 
@@ -30,6 +31,25 @@ class PendingPath {
   struct Slot* slot_ = nullptr;
 };
 
+/// Makes `dir` and its missing parents; unless keep() is called, removes
+/// those it made again when destroyed (each only while empty), and so does
+/// an interrupt meanwhile. A dangling symbolic link counts as existing (it is
+/// the caller's, not ours to remove). Throws std::runtime_error naming the
+/// folder when it cannot be made or is not a folder.
+class MadeFolders {
+ public:
+  explicit MadeFolders(const std::filesystem::path& dir);
+  ~MadeFolders();
+  MadeFolders(const MadeFolders&) = delete;
+  MadeFolders& operator=(const MadeFolders&) = delete;
+  void keep() noexcept { made_.clear(), pending_.clear(); }
+
+ private:
+  void remove_made() noexcept;
+  std::vector<std::filesystem::path> made_;  // deepest first
+  std::vector<PendingPath> pending_;
+};
+
 /// A child the handler kills and reaps before removing the files it writes.
 class PendingChild {
  public:
@@ -49,7 +69,7 @@ class SignalsHeld {
   SignalsHeld& operator=(const SignalsHeld&) = delete;
 
  private:
-  unsigned char old_[128];  // a sigset_t, kept opaque here
+  alignas(8) unsigned char old_[128];  // a sigset_t (128 bytes, 8-aligned on glibc), kept opaque here
 };
 
 }  // namespace hitchpilot::io::detail

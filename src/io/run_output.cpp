@@ -214,27 +214,11 @@ namespace {
 // removes the folders this call created again, so a failure leaves nothing.
 template <typename Body>
 void in_output_folder(const std::string& dir, Body&& body) {
-  const fs::path root(dir);
   if (dir.empty()) throw std::runtime_error("output folder: empty path");
-  std::vector<fs::path> created;
-  for (fs::path p = root; !p.empty() && !fs::exists(p); p = p.parent_path()) {
-    created.push_back(p);
-    if (p == p.parent_path()) break;
-  }
-  // Removed by an interrupt too, while empty.
-  std::vector<detail::PendingPath> pending;
-  for (const fs::path& p : created) pending.emplace_back(p, detail::PendingKind::kFolder);
-  try {
-    std::error_code ec;
-    fs::create_directories(root, ec);
-    if (ec) throw std::runtime_error("cannot create " + root.string() + ": " + ec.message());
-    if (!fs::is_directory(root)) throw std::runtime_error(root.string() + " exists and is not a folder");
-    body(root);
-  } catch (...) {
-    std::error_code ec;
-    for (const fs::path& p : created) fs::remove(p, ec);  // only succeeds while empty
-    throw;
-  }
+  const fs::path root(dir);
+  detail::MadeFolders made(root);
+  body(root);
+  made.keep();
 }
 
 // Renames every finished temporary into place; if one rename fails, the files
@@ -301,34 +285,29 @@ void write_files_atomically(const std::string& dir,
   in_output_folder(dir, [&](const fs::path& root) {
     // Sub-folders a name asks for ("worst/3.json") are made here and, like
     // the root, removed again if the set cannot be written whole.
-    std::vector<fs::path> made;
-    std::vector<detail::PendingPath> pending;  // and by an interrupt, while empty
+    std::vector<std::unique_ptr<detail::MadeFolders>> made;
     try {
-      for (const auto& file : files) {
-        for (fs::path p = (root / file.first).parent_path(); p != root && !fs::exists(p); p = p.parent_path()) {
-          made.push_back(p);
-          pending.emplace_back(p, detail::PendingKind::kFolder);
-        }
-        std::error_code ec;
-        fs::create_directories((root / file.first).parent_path(), ec);
-        if (ec) throw std::runtime_error("cannot create " + (root / file.first).parent_path().string() + ": " +
-                                         ec.message());
-      }
+      for (const auto& file : files)
+        made.push_back(std::make_unique<detail::MadeFolders>((root / file.first).parent_path()));
       write_set(root, files);
     } catch (...) {
-      std::error_code ec;
-      for (const fs::path& p : made) fs::remove(p, ec);  // deepest first; only succeeds while empty
+      while (!made.empty()) made.pop_back();  // the last made first: an earlier one may hold it
       throw;
     }
+    for (auto& m : made) m->keep();
   });
 }
 
 void write_file_atomically(const std::string& path, std::string_view data) {
   if (path.empty()) throw std::runtime_error("output file: empty path");
-  TempFile file{fs::path(path)};
-  file.write(data);
-  file.finish();
-  file.commit();
+  const fs::path parent = fs::path(path).parent_path();
+  in_output_folder(parent.empty() ? std::string(".") : parent.string(), [&](const fs::path&) {
+    TempFile file{fs::path(path)};
+    file.write(data);
+    file.finish();
+    const detail::SignalsHeld held;
+    file.commit();
+  });
 }
 
 void write_run_scenario(const std::string& scenario_json_text, const std::string& dir) {

@@ -32,8 +32,9 @@ void write_run_output(const RunResult& run, const std::string& dir, std::string_
 void write_files_atomically(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files);
 
 /// Writes `data` to `path` under a temporary name, then renames it into place,
-/// so a reader never sees a half-written file. Throws std::runtime_error
-/// naming the path on failure.
+/// so a reader never sees a half-written file. Missing parent folders are
+/// made, and removed again on failure. Throws std::runtime_error naming the
+/// path on failure.
 void write_file_atomically(const std::string& path, std::string_view data);
 
 /// Removes the temporaries of the writes above that are in progress, for a
