@@ -420,6 +420,8 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
   fs::create_symlink(tmp.path() / "nowhere", link);
   const CliResult dangling = run_cli({"run", scenario.string(), "--out", link.string()}, tmp.path());
   EXPECT_EQ(dangling.status, 1) << dangling.err;
+  EXPECT_NE(dangling.err.find("--out " + link.string() + ": exists and is not a folder"), std::string::npos)
+      << "refused by the check before the run: " << dangling.err;
   EXPECT_TRUE(fs::is_symlink(link));
   for (const char* list : {",,", ""}) {
     const CliResult none =

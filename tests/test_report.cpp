@@ -430,6 +430,13 @@ TEST(PlotFigures, WithoutGnuplotSaysWhatToInstallAndLeavesNothing) {
   options.gnuplot = "false";
   EXPECT_THROW(hitchpilot::io::write_figures({run}, (figures / "sub").string(), options), hitchpilot::io::FigureError);
   EXPECT_FALSE(fs::exists(figures));
+  // Only folders the call made are removed: an empty one reached through a
+  // folder it made ("made/../kept") stays.
+  fs::create_directories(tmp.path() / "kept");
+  EXPECT_THROW(hitchpilot::io::write_figures({run}, (tmp.path() / "made" / ".." / "kept").string(), options),
+               hitchpilot::io::FigureError);
+  EXPECT_TRUE(fs::is_directory(tmp.path() / "kept"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "made"));
 }
 
 TEST(PlotFigures, TextFromTheUserCannotRunGnuplotCommands) {

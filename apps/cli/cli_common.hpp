@@ -51,7 +51,8 @@ namespace detail {
 inline std::filesystem::path existing_part(const std::filesystem::path& p) {
   std::error_code ec;
   std::filesystem::path at = p;
-  while (!at.empty() && !std::filesystem::exists(at, ec)) {
+  // symlink_status: a dangling link is there (and not a folder), not missing.
+  while (!at.empty() && !std::filesystem::exists(std::filesystem::symlink_status(at, ec))) {
     const std::filesystem::path up = at.parent_path();
     if (up == at) break;
     at = up;

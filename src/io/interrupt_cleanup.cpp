@@ -1,10 +1,12 @@
 #include "interrupt_cleanup.hpp"
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -77,16 +79,31 @@ void PendingPath::release() noexcept {
 
 MadeFolders::MadeFolders(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  for (fs::path p = dir; !p.empty() && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path()) {
-    made_.push_back(p);
-    pending_.emplace_back(p, PendingKind::kFolder);
-    if (p == p.parent_path()) break;
-  }
+  // One level at a time, as written ("a/../b" makes "a"): a folder is ours
+  // only if our mkdir made it, so no folder that was there is ever removed.
   try {
-    fs::create_directories(dir, ec);
-    if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
-    if (!fs::is_directory(dir, ec)) throw std::runtime_error(dir.string() + " exists and is not a folder");
+    fs::path prefix;
+    for (const fs::path& part : dir) {
+      prefix /= part;
+      if (part.empty() || part == "." || part == "..") continue;
+      int err = 0;
+      {
+        // Registered before it exists, and without an interrupt between the
+        // two: the handler must never rmdir a folder that was already there.
+        const SignalsHeld held;
+        PendingPath pending(prefix, PendingKind::kFolder);
+        if (::mkdir(prefix.c_str(), 0777) == 0) {
+          made_.insert(made_.begin(), prefix);  // deepest first
+          pending_.push_back(std::move(pending));
+        } else {
+          err = errno;
+        }
+      }
+      if (err == 0) continue;
+      std::error_code ec;
+      if (err != EEXIST) throw std::runtime_error("cannot create " + prefix.string() + ": " + std::strerror(err));
+      if (!fs::is_directory(prefix, ec)) throw std::runtime_error(prefix.string() + " exists and is not a folder");
+    }
   } catch (...) {
     remove_made();  // a throwing constructor gets no destructor call
     throw;
