@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "hitchpilot/io/run_output.hpp"
+
 // CMake injects the project version; the fallback must follow project(VERSION).
 #ifndef HITCHPILOT_VERSION
 #define HITCHPILOT_VERSION "0.1.0"
@@ -116,6 +118,14 @@ inline std::filesystem::path resolved(const std::filesystem::path& p) {
 /// Whether two paths name the same file, existing or not.
 inline bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
   return detail::resolved(a) == detail::resolved(b);
+}
+
+/// Which of a run folder's own files `file` is (trace.csv, summary.json,
+/// scenario.json), or null: none a command may write over while it reads them.
+inline const char* run_file_at(const std::filesystem::path& file, const std::filesystem::path& run_dir) {
+  for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
+    if (same_file(file, run_dir / own)) return own;
+  return nullptr;
 }
 
 /// Whether `inner` is `outer` or lies inside it, existing or not.

@@ -61,11 +61,10 @@ int report_command(const ReportCommandOptions& o) {
     return kExitInvalidInput;
   }
   for (const std::string& dir : o.run_dirs)
-    for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
-      if (same_file(o.out, std::filesystem::path(dir) / own)) {
-        print_error("--out " + o.out + ": is " + own + " of the run " + dir + ", which the report reads; give another file");
-        return kExitInvalidInput;
-      }
+    if (const char* own = run_file_at(o.out, dir)) {
+      print_error("--out " + o.out + ": is " + own + " of the run " + dir + ", which the report reads; give another file");
+      return kExitInvalidInput;
+    }
   std::vector<hitchpilot::io::RunData> runs;
   if (!read_runs(o, runs)) return kExitInvalidInput;
   hitchpilot::io::ReportOptions options;

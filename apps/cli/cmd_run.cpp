@@ -36,19 +36,14 @@ int check_outputs(const RunOptions& o) {
     print_error("--report " + *o.report_file + ": is the scenario file read; give another file");
     return kExitInvalidInput;
   }
-  for (const char* own : {"trace.csv", "summary.json", hitchpilot::io::kRunScenarioFile})
-    if (same_file(*o.report_file, std::filesystem::path(o.out_dir) / own)) {
-      print_error("--report " + *o.report_file + ": is the run's own " + own + "; give another file");
-      return kExitInvalidInput;
-    }
+  if (const char* own = run_file_at(*o.report_file, o.out_dir)) {
+    print_error("--report " + *o.report_file + ": is the run's own " + own + "; give another file");
+    return kExitInvalidInput;
+  }
   return kExitOk;
 }
 
 int run_command(const RunOptions& o) {
-  if (o.out_dir.empty()) {
-    print_error("--out: must not be empty");
-    return kExitInvalidInput;
-  }
   // Read once: the copy in the run folder is the text parsed, even from a pipe.
   std::string text;
   hitchpilot::Scenario sc;
