@@ -266,6 +266,18 @@ std::string interrupt_script(const std::string& command, const std::string& glob
                    "wait $pid; echo \"status=$? seen=$seen\"\n";
 }
 
+// Runs `hitchpilot ARGS` (each already shell-quoted) and interrupts it once `glob` shows.
+CliResult run_interrupted(const std::string& quoted_args, const std::string& glob, const fs::path& scratch) {
+  return hitchpilot::test::run_program(
+      "/bin/sh", {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " " + quoted_args, glob)},
+      scratch);
+}
+
+// Whether the command ended by itself before the interrupt could catch it.
+bool missed_interrupt(const CliResult& r) {
+  return r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos;
+}
+
 TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
   TempDir tmp;
   // Barely moving for 6000 s: a trace of about 50 MB, whose write lasts long enough to be caught.
@@ -274,13 +286,9 @@ TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
       with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 6000.0"));
   const fs::path made = tmp.path() / "new", out = made / "out";  // two folders for the run to make
   const std::string q_out = hitchpilot::test::shell_quote(out.string());
-  const CliResult r = hitchpilot::test::run_program(
-      "/bin/sh",
-      {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " run " +
-                                  hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out,
-                              q_out + "/trace.csv.tmp.*")},
-      tmp.path());
-  if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
+  const CliResult r = run_interrupted("run " + hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out,
+                                      q_out + "/trace.csv.tmp.*", tmp.path());
+  if (missed_interrupt(r))
     GTEST_SKIP() << "the run finished before its write was interrupted: " << r.out;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;  // 128 + SIGTERM
   // Nothing at all, not even the folders it made, or (the signal held until
@@ -301,13 +309,9 @@ TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
   const fs::path run = tmp.path() / "run", figures = tmp.path() / "figures";
   ASSERT_EQ(run_cli({"run", scenario.string(), "-q", "--out", run.string()}, tmp.path()).status, 0);
   const std::string q_figures = hitchpilot::test::shell_quote(figures.string());
-  const CliResult r = hitchpilot::test::run_program(
-      "/bin/sh",
-      {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " plot " +
-                                  hitchpilot::test::shell_quote(run.string()) + " -q --out " + q_figures,
-                              q_figures + "/.hitchpilot-plot-*/figures.gp")},
-      tmp.path());
-  if (r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos)
+  const CliResult r = run_interrupted("plot " + hitchpilot::test::shell_quote(run.string()) + " -q --out " + q_figures,
+                                      q_figures + "/.hitchpilot-plot-*/figures.gp", tmp.path());
+  if (missed_interrupt(r))
     GTEST_SKIP() << "the plot finished before it was interrupted: " << r.out;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;
   // The folder plot made for the figures goes too, once empty.
