@@ -6,14 +6,21 @@ include(GoogleTest)
 add_custom_target(hitchpilot_tests)
 add_dependencies(hitchpilot_tests hitchpilot_cli)
 
+# hitchpilot_test(NAME SOURCES... [TIMEOUT SECONDS]): TIMEOUT bounds each of
+# its tests, for those whose point is bounded time (CTest's default is 1500 s).
 function(hitchpilot_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "TIMEOUT" "")
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   add_dependencies(hitchpilot_tests ${name})
   target_link_libraries(${name} PRIVATE hitchpilot hitchpilot_io GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     HITCHPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     HITCHPILOT_CLI="$<TARGET_FILE:hitchpilot_cli>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(arg_TIMEOUT)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${arg_TIMEOUT})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # Core: physics, geometry, controller (maintained with the core library)
@@ -21,6 +28,7 @@ hitchpilot_test(test_vehicle test_vehicle.cpp)
 hitchpilot_test(test_path test_path.cpp)
 hitchpilot_test(test_controller test_controller.cpp)
 hitchpilot_test(test_scenarios test_scenarios.cpp)
+hitchpilot_test(test_metrics test_metrics.cpp)
 hitchpilot_test(test_baselines test_baselines.cpp)
 hitchpilot_test(test_articulation_plan test_articulation_plan.cpp)
 
@@ -30,7 +38,9 @@ hitchpilot_test(test_cli test_cli.cpp)
 add_dependencies(test_cli hitchpilot_cli)
 # Hostile input: tests/hostile/, generated giant files, path feasibility,
 # hostile measurements for every controller (maintained with the hardening work)
-hitchpilot_test(test_hostile_input test_hostile_input.cpp)
+# Refusals take milliseconds, the largest inputs under the sanitizers a few
+# seconds: 120 s per test leaves room for a busy machine, not for a quadratic pass.
+hitchpilot_test(test_hostile_input test_hostile_input.cpp TIMEOUT 120)
 add_dependencies(test_hostile_input hitchpilot_cli)
 
 # NMPC (maintained with the NMPC work)

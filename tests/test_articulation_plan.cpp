@@ -550,8 +550,12 @@ TEST(ArticulationPlan, TheRateLeftToTheFeedbackAbsorbsSensorNoise) {
   // Docking under 2 cm / 0.5 deg of sensor noise: fed forward along a plan
   // that uses the actuator's whole rate, a trailer the noise has put behind
   // the plan at the turn's entry cannot catch up; with half of the rate left
-  // to the feedback it can. Three seeds, each run closer with the share.
-  for (std::uint64_t seed : {1, 2, 3}) {
+  // to the feedback it can. The share was chosen on seeds 1 to 3; it does not
+  // win on every seed (seed 4: 15.0 against 13.1 mm), so the claim is the
+  // mean and the worst case over ten seeds (on twenty it was closer on 17,
+  // 13.7 against 18.9 mm on average).
+  double sum_half = 0.0, sum_full = 0.0, worst_half = 0.0, worst_full = 0.0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     SCOPED_TRACE(seed);
     Scenario half = docking();
     half.measurement.position_noise_m = 0.02;
@@ -567,9 +571,13 @@ TEST(ArticulationPlan, TheRateLeftToTheFeedbackAbsorbsSensorNoise) {
                 static_cast<int>(seed), 1000.0 * a.summary.lateral_error.rms, 1000.0 * b.summary.lateral_error.rms);
     EXPECT_TRUE(a.summary.reached_end);
     EXPECT_EQ(a.summary.corrections, 0);
-    EXPECT_LT(a.summary.lateral_error.rms, b.summary.lateral_error.rms);
     EXPECT_LT(a.summary.lateral_error.rms, 0.02);
+    sum_half += a.summary.lateral_error.rms, sum_full += b.summary.lateral_error.rms;
+    worst_half = std::max(worst_half, a.summary.lateral_error.rms);
+    worst_full = std::max(worst_full, b.summary.lateral_error.rms);
   }
+  EXPECT_LT(sum_half, sum_full);
+  EXPECT_LT(worst_half, worst_full);
 }
 
 TEST(ArticulationPlan, TheSteeringFeedForwardIsTheDefaultAtTheAxleOnly) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -181,6 +182,32 @@ TEST(Cli, ValidateReportsEachFile) {
   EXPECT_NE(mixed.err.find("error: " + bad.string() + ": path[0].knots[1]: "), std::string::npos) << mixed.err;
 }
 
+TEST(Cli, ValidateWarnsWhereThePapersControllerPlans) {
+  // semi-trailer-dock's turn is within the articulation the controller
+  // holds, but its curvature rises faster than the articulation follows at
+  // 1 m/s: the controller plans there, and validate says so. Where the
+  // curvature warning already says it (docking), once is enough.
+  TempDir tmp;
+  const std::string dir = std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/";
+  const CliResult semi = run_cli({"validate", dir + "semi-trailer-dock.json"}, tmp.path());
+  EXPECT_EQ(semi.status, 0) << semi.err;
+  EXPECT_NE(semi.out.find("warning: " + dir + "semi-trailer-dock.json: path[0]: its curvature changes faster"),
+            std::string::npos)
+      << semi.out;
+  const CliResult docking = run_cli({"validate", dir + "docking.json"}, tmp.path());
+  EXPECT_EQ(docking.status, 0) << docking.err;
+  EXPECT_NE(docking.out.find("exceeds the 0.17 1/m"), std::string::npos) << docking.out;
+  EXPECT_EQ(docking.out.find("changes faster"), std::string::npos) << docking.out;
+  // Another controller makes no such plan.
+  const fs::path pp = write_file(tmp.path(), "pp.json",
+                                 with(read_text(dir + "semi-trailer-dock.json"), "\"speed\"",
+                                      "\"controller\": {\"name\": \"pure-pursuit-trailer\"}, \"speed\""));
+  const CliResult peer = run_cli({"validate", pp.string()}, tmp.path());
+  EXPECT_EQ(peer.status, 0) << peer.err;
+  EXPECT_EQ(peer.out.find("changes faster"), std::string::npos) << peer.out;
+  EXPECT_NE(peer.out.find("controller pure-pursuit-trailer"), std::string::npos) << peer.out;
+}
+
 TEST(Cli, ParamsPrintsTheNmpcParametersTheScenarioGives) {
   TempDir tmp;
   const fs::path scenario = write_file(
@@ -266,16 +293,25 @@ std::string interrupt_script(const std::string& command, const std::string& glob
                    "wait $pid; echo \"status=$? seen=$seen\"\n";
 }
 
-// Runs `hitchpilot ARGS` (each already shell-quoted) and interrupts it once `glob` shows.
-CliResult run_interrupted(const std::string& quoted_args, const std::string& glob, const fs::path& scratch) {
-  return hitchpilot::test::run_program(
-      "/bin/sh", {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " " + quoted_args, glob)},
-      scratch);
-}
-
 // Whether the command ended by itself before the interrupt could catch it.
 bool missed_interrupt(const CliResult& r) {
   return r.out.find("seen=0") != std::string::npos || r.out.find("status=0 ") != std::string::npos;
+}
+
+// Runs `hitchpilot ARGS` (each already shell-quoted) and interrupts it once
+// `glob` shows; a try the command wins by finishing first removes `output`
+// and goes again, at most three times: a lost race is the scheduler's,
+// three in a row are the test's failure (nullopt).
+std::optional<CliResult> interrupted_cli(const std::string& quoted_args, const std::string& glob,
+                                         const fs::path& scratch, const fs::path& output) {
+  for (int i = 0; i < 3; ++i) {
+    CliResult r = hitchpilot::test::run_program(
+        "/bin/sh",
+        {"-c", interrupt_script(hitchpilot::test::shell_quote(HITCHPILOT_CLI) + " " + quoted_args, glob)}, scratch);
+    if (!missed_interrupt(r)) return r;
+    fs::remove_all(output);
+  }
+  return std::nullopt;
 }
 
 TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
@@ -286,10 +322,11 @@ TEST(Cli, AnInterruptedWriteLeavesNoTemporaryAndNoHalfResult) {
       with(with(kGoodScenario, "\"speed\": 1.0", "\"speed\": 1e-6"), "\"duration\": 10.0", "\"duration\": 6000.0"));
   const fs::path made = tmp.path() / "new", out = made / "out";  // two folders for the run to make
   const std::string q_out = hitchpilot::test::shell_quote(out.string());
-  const CliResult r = run_interrupted("run " + hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out,
-                                      q_out + "/trace.csv.tmp.*", tmp.path());
-  if (missed_interrupt(r))
-    GTEST_SKIP() << "the run finished before its write was interrupted: " << r.out;
+  const std::optional<CliResult> caught =
+      interrupted_cli("run " + hitchpilot::test::shell_quote(scenario.string()) + " -q --out " + q_out,
+                      q_out + "/trace.csv.tmp.*", tmp.path(), made);
+  ASSERT_TRUE(caught) << "the run finished before its write was interrupted, three times";
+  const CliResult& r = *caught;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;  // 128 + SIGTERM
   // Nothing at all, not even the folders it made, or (the signal held until
   // the renames were done) the whole set.
@@ -309,10 +346,11 @@ TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
   const fs::path run = tmp.path() / "run", figures = tmp.path() / "figures";
   ASSERT_EQ(run_cli({"run", scenario.string(), "-q", "--out", run.string()}, tmp.path()).status, 0);
   const std::string q_figures = hitchpilot::test::shell_quote(figures.string());
-  const CliResult r = run_interrupted("plot " + hitchpilot::test::shell_quote(run.string()) + " -q --out " + q_figures,
-                                      q_figures + "/.hitchpilot-plot-*/figures.gp", tmp.path());
-  if (missed_interrupt(r))
-    GTEST_SKIP() << "the plot finished before it was interrupted: " << r.out;
+  const std::optional<CliResult> caught =
+      interrupted_cli("plot " + hitchpilot::test::shell_quote(run.string()) + " -q --out " + q_figures,
+                      q_figures + "/.hitchpilot-plot-*/figures.gp", tmp.path(), figures);
+  ASSERT_TRUE(caught) << "the plot finished before it was interrupted, three times";
+  const CliResult& r = *caught;
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;
   // The folder plot made for the figures goes too, once empty.
   EXPECT_FALSE(fs::exists(figures));

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -30,10 +29,6 @@ using hitchpilot::test::TempDir;
 namespace {
 
 const fs::path kHostileDir = fs::path(HITCHPILOT_SOURCE_DIR) / "tests" / "hostile";
-
-// Well above what any refusal here takes in a Release build (milliseconds),
-// with room for the sanitizer build (several times slower) on a busy machine.
-constexpr double kBoundSeconds = 20.0;
 
 // Each committed hostile file and the field its refusal must name.
 const std::map<std::string, std::string>& expected_fields() {
@@ -84,13 +79,11 @@ const std::map<std::string, std::string>& expected_fields() {
 struct Refusal {
   bool refused = false;
   std::string file, field, what;
-  double seconds = 0.0;
 };
 
 template <typename F>
 Refusal refusal_of(F&& parse) {
   Refusal r;
-  const auto t0 = std::chrono::steady_clock::now();
   try {
     parse();
   } catch (const ScenarioError& e) {
@@ -99,7 +92,6 @@ Refusal refusal_of(F&& parse) {
     r.field = e.field();
     r.what = e.what();
   }
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 
@@ -160,7 +152,6 @@ TEST(HostileInput, EveryCommittedFileIsRefusedNamingFileAndField) {
     EXPECT_EQ(r.file, p.string());
     EXPECT_EQ(r.field, expected->second) << r.what;
     EXPECT_EQ(r.what.rfind(p.string() + ": " + expected->second + ": ", 0), 0u) << r.what;
-    EXPECT_LT(r.seconds, kBoundSeconds);
   }
 }
 
@@ -195,7 +186,6 @@ TEST(HostileInput, MillionKnotPathIsRefusedQuickly) {
   ASSERT_TRUE(r.refused);
   EXPECT_EQ(r.field.rfind("path[0].knots", 0), 0u) << r.what;
   EXPECT_NE(r.what.find("knots"), std::string::npos) << r.what;
-  EXPECT_LT(r.seconds, kBoundSeconds);
 }
 
 TEST(HostileInput, KnotsBeyondTheLimitAreRefusedAtTheirSegment) {
@@ -205,14 +195,13 @@ TEST(HostileInput, KnotsBeyondTheLimitAreRefusedAtTheirSegment) {
   EXPECT_NE(r.what.find("more than 10000 knots"), std::string::npos) << r.what;
 }
 
+// Bounded time is CTest's to judge (this executable's TIMEOUT in
+// tests/CMakeLists.txt): a quadratic pass over these sizes would exceed it.
 TEST(HostileInput, PathAtTheKnotLimitIsHandledInBoundedTime) {
-  const auto t0 = std::chrono::steady_clock::now();
   const hitchpilot::Scenario sc = hitchpilot::io::parse_scenario(scenario_with_path(straight_knots(10000)), "big.json");
   const auto report = hitchpilot::io::scenario_feasibility(sc);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(sc.path[0].knots.size(), 10000u);
   EXPECT_FALSE(report.has_errors());
-  EXPECT_LT(seconds, kBoundSeconds);
 }
 
 TEST(HostileInput, DeepNestingIsRefusedWithoutExhaustingTheStack) {
@@ -228,7 +217,6 @@ TEST(HostileInput, DeepNestingIsRefusedWithoutExhaustingTheStack) {
     const Refusal r = parse(nested);
     ASSERT_TRUE(r.refused);
     EXPECT_NE(r.what.find("nested more than"), std::string::npos) << r.what.substr(0, 300);
-    EXPECT_LT(r.seconds, kBoundSeconds);
   }
   // Inside the path the field names where it happened.
   EXPECT_EQ(parse(scenario_with_path(arrays)).field.rfind("path", 0), 0u);
@@ -249,7 +237,6 @@ TEST(HostileInput, HundredMegabyteFileIsRefusedBeforeReading) {
   ASSERT_TRUE(r.refused);
   EXPECT_EQ(r.field, "file");
   EXPECT_NE(r.what.find("limited to"), std::string::npos) << r.what;
-  EXPECT_LT(r.seconds, kBoundSeconds);
   // The same text given to parse_scenario directly is refused too.
   const Refusal direct = parse(std::string(100u * 1024u * 1024u, ' '));
   EXPECT_TRUE(direct.refused);

@@ -135,6 +135,87 @@ TEST(DynamicPlant, DepartsFromTheKinematicModelAtSpeedWithLargeSteering) {
   EXPECT_LT(slow.trailer_m, 0.1 * fast.trailer_m) << slow.trailer_m << " vs " << fast.trailer_m;
 }
 
+// The linear single-track tractor-semitrailer in steady turning (small
+// angles, linear tyres F = C alpha, no longitudinal forces): per body, the
+// lateral force balance against m omega U and the yaw moment about the CG,
+// with the hitch force H between them. Unknowns: the tractor's lateral
+// velocity at its rear axle v, the articulation phi, the yaw rate omega and
+// H, for a steering angle delta at speed U. Solved by Gaussian elimination.
+struct LinearSteadyState {
+  double v_mps, phi_rad, omega_radps;
+};
+LinearSteadyState linear_steady_state(const VehicleGeometry& g, const DynamicParams& p, double delta, double U) {
+  const double L1 = g.tractor_wheelbase_m, L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
+  const double Cf = axle_cornering_stiffness(p.tire, p.fz_front, p.tyres_front);
+  const double Cr = axle_cornering_stiffness(p.tire, p.fz_rear, p.tyres_rear);
+  const double Ct = axle_cornering_stiffness(p.tire, p.fz_trailer_axle, p.tyres_trailer);
+  // Slips: front delta - (v + omega L1) / U, rear -v / U, trailer axle
+  // -(v - omega M + phi U - omega L2) / U (the hitch's lateral velocity seen
+  // in the trailer's frame, minus the trailer's yaw over L2).
+  double A[4][5] = {
+      // tractor lateral: Ff + Fr + H = m1 omega U
+      {-(Cf + Cr) / U, 0.0, -Cf * L1 / U - p.m1 * U, 1.0, -Cf * delta},
+      // tractor yaw about its CG (a1 ahead of the rear axle, the hitch M behind it)
+      {(-(L1 - p.a1) * Cf + p.a1 * Cr) / U, 0.0, -(L1 - p.a1) * Cf * L1 / U, -(M + p.a1), -(L1 - p.a1) * Cf * delta},
+      // trailer lateral: Ft - H = m2 omega U
+      {-Ct / U, -Ct, Ct * (M + L2) / U - p.m2 * U, -1.0, 0.0},
+      // trailer yaw about its CG (c2 ahead of the axle)
+      {p.c2 * Ct / U, p.c2 * Ct, -p.c2 * Ct * (M + L2) / U, -(L2 - p.c2), 0.0},
+  };
+  for (int c = 0; c < 4; ++c) {
+    int pivot = c;
+    for (int r = c + 1; r < 4; ++r)
+      if (std::abs(A[r][c]) > std::abs(A[pivot][c])) pivot = r;
+    std::swap(A[c], A[pivot]);
+    for (int r = 0; r < 4; ++r) {
+      if (r == c) continue;
+      const double f = A[r][c] / A[c][c];
+      for (int k = c; k < 5; ++k) A[r][k] -= f * A[c][k];
+    }
+  }
+  return {A[0][4] / A[0][0], A[1][4] / A[1][1], A[2][4] / A[2][2]};
+}
+
+TEST(DynamicPlant, SteadyTurningMatchesTheLinearSingleTrackModel) {
+  // Held steering at a steady speed, the plant settles on a circle whose
+  // departure from the kinematic one (tyre slip: the tractor understeers
+  // slightly, the trailer runs at a slip angle and articulates less) is what
+  // the linear model predicts. At about 0.4 m/s^2 of lateral acceleration,
+  // where Fiala's brush model is within about 1.5 % of linear, at three
+  // speeds (the m omega U terms grow with speed) and angles small enough
+  // for the model's small-angle forms (articulation at most 0.11 rad);
+  // rolling resistance off, so no drawbar force turns into lateral force.
+  const VehicleGeometry g;
+  DynamicPlantSettings ds;
+  ds.rolling_resistance = 0.0;
+  for (const auto& [U, delta] : {std::pair{5.0, 0.05}, std::pair{6.5, 0.03}, std::pair{8.0, 0.02}}) {
+    SCOPED_TRACE(U);
+    DynamicPlant plant(g, ds);
+    plant.reset({}, delta, U);
+    const double dt = 0.02;
+    for (int k = 0; k < 3000; ++k) plant.advance({delta, U}, dt);  // 60 s
+    const double h0 = plant.state().heading_rad;
+    for (int k = 0; k < 250; ++k) plant.advance({delta, U}, dt);  // 5 s more
+    const double omega = (plant.state().heading_rad - h0) / (250 * dt);
+    const double phi = plant.state().articulation_rad;
+    ASSERT_NEAR(plant.speed_mps(), U, 1e-3 * U);
+    const LinearSteadyState lin = linear_steady_state(g, plant.params(), delta, U);
+    // The kinematic circle at the same steering, small angles as the linear model.
+    const double omega_kin = U * delta / g.tractor_wheelbase_m;
+    const double phi_kin = omega_kin * (g.hitch_offset_m + g.trailer_wheelbase_m) / U;
+    std::printf("U %.1f m/s, steer %.2f rad: omega %.6f (linear %.6f, kinematic %.6f) rad/s, "
+                "phi %.5f (linear %.5f, kinematic %.5f) rad\n",
+                U, delta, omega, lin.omega_radps, omega_kin, phi, lin.phi_rad, phi_kin);
+    // The trailer's slip takes 2 to 4 % off the articulation: the linear
+    // model gives that within a tenth. The tractor is nearly neutral (its
+    // yaw rate departs by under 0.5 %): there the linear model must hold the
+    // yaw rate to a tenth of a percent.
+    EXPECT_LT(phi, phi_kin - 0.015 * phi_kin);
+    EXPECT_NEAR(phi - phi_kin, lin.phi_rad - phi_kin, 0.10 * std::abs(lin.phi_rad - phi_kin));
+    EXPECT_NEAR(omega, lin.omega_radps, 1e-3 * omega_kin);
+  }
+}
+
 TEST(DynamicPlant, TandemAndTridemAxlesScrub) {
   VehicleGeometry g;
   g.trailer_wheelbase_m = 6.3;
@@ -307,13 +388,47 @@ TEST(Measurement, NoisyRunsAreReproducibleAndGradedOnTheTruth) {
 }
 
 TEST(Measurement, NoImperfectionLeavesTheKinematicLoopUnchanged) {
-  // With every imperfection at zero the loop is the kinematic one of the
-  // core tests: same limits, deterministic to the bit.
+  // A channel with nothing configured is the identity, bit for bit, and so
+  // is an actuation delay of zero.
+  MeasurementChannel channel(MeasurementSettings{}, 0.02);
+  ActuationDelay actuation(0.0, 0.02, {0.1, 0.2});
+  for (int k = 0; k < 50; ++k) {
+    const Measurement truth{0.02 * k, {0.3 * k, -0.1 * k, 0.01 * k, 0.02 * std::sin(0.1 * k)}, 0.5, -0.05 * k};
+    const Measurement seen = channel.observe(truth);
+    EXPECT_EQ(seen.time_s, truth.time_s);
+    EXPECT_EQ(seen.state.x_m, truth.state.x_m);
+    EXPECT_EQ(seen.state.y_m, truth.state.y_m);
+    EXPECT_EQ(seen.state.heading_rad, truth.state.heading_rad);
+    EXPECT_EQ(seen.state.articulation_rad, truth.state.articulation_rad);
+    EXPECT_EQ(seen.speed_mps, truth.speed_mps);
+    EXPECT_EQ(seen.steer_rad, truth.steer_rad);
+    const PlantCommand applied = actuation.push({0.01 * k, 1.0 - 0.01 * k});
+    EXPECT_EQ(applied.steer_rad, 0.01 * k);
+    EXPECT_EQ(applied.speed_mps, 1.0 - 0.01 * k);
+  }
+  // The run is then the bare loop written out here: the controller sees the
+  // plant's state and its commands reach the plant unchanged.
   const Scenario sc = io::load_scenario_file(scenario_path("circle-forward"));
-  const RunResult a = run_scenario(sc), b = run_scenario(sc);
-  ASSERT_EQ(a.trace.size(), b.trace.size());
-  EXPECT_EQ(a.trace.back().state.x_m, b.trace.back().state.x_m);
-  EXPECT_LE(a.summary.lateral_error.steady_state, 0.005);
+  ASSERT_FALSE(sc.measurement.active());
+  const RunResult run = run_scenario(sc);
+  const Path path(sc.path);
+  auto controller = make_controller(sc, path);
+  KinematicPlant plant(sc.vehicle, sc.kinematic);
+  plant.reset(initial_state(sc), sc.start.steer_rad, 0.0);
+  controller->reset({0.0, plant.state(), plant.speed_mps(), plant.steer_rad()});
+  ASSERT_GT(run.trace.size(), 100u);
+  for (std::size_t k = 0; k < run.trace.size(); ++k) {
+    const TraceRow& row = run.trace[k];
+    ASSERT_EQ(row.state.x_m, plant.state().x_m) << "row " << k;
+    ASSERT_EQ(row.state.y_m, plant.state().y_m) << "row " << k;
+    ASSERT_EQ(row.state.articulation_rad, plant.state().articulation_rad) << "row " << k;
+    const Command cmd =
+        controller->step({static_cast<double>(k) * sc.control_period_s, plant.state(), plant.speed_mps(), plant.steer_rad()});
+    ASSERT_EQ(row.steer_command_rad, cmd.steer_rad) << "row " << k;
+    ASSERT_EQ(row.speed_command_mps, cmd.speed_mps) << "row " << k;
+    plant.advance({cmd.steer_rad, cmd.speed_mps}, sc.control_period_s);
+  }
+  EXPECT_LE(run.summary.lateral_error.steady_state, 0.005);
 }
 
 // --- the paper's scenarios on the dynamic plant, default controller
@@ -399,6 +514,27 @@ TEST(MujocoPlant, DepartsFromTheKinematicModelAtSpeedWithLargeSteering) {
   EXPECT_GT(gap.trailer_m, 0.5);
 }
 
+
+TEST(MujocoPlant, TheSameScenarioGivesTheSameTraceToTheBit) {
+  // Determinism through the third-party engine too: two runs of one
+  // scenario, each with its own MuJoCo model and data, row by row.
+  Scenario sc = io::load_scenario_file(scenario_path("docking"));
+  sc.duration_s = 20.0;
+  const RunResult a = run_scenario(sc, "", "mujoco"), b = run_scenario(sc, "", "mujoco");
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  ASSERT_GT(a.trace.size(), 900u);
+  for (std::size_t k = 0; k < a.trace.size(); ++k) {
+    const TraceRow &x = a.trace[k], &y = b.trace[k];
+    ASSERT_EQ(x.state.x_m, y.state.x_m) << "row " << k;
+    ASSERT_EQ(x.state.y_m, y.state.y_m) << "row " << k;
+    ASSERT_EQ(x.state.heading_rad, y.state.heading_rad) << "row " << k;
+    ASSERT_EQ(x.state.articulation_rad, y.state.articulation_rad) << "row " << k;
+    ASSERT_EQ(x.speed_mps, y.speed_mps) << "row " << k;
+    ASSERT_EQ(x.steer_command_rad, y.steer_command_rad) << "row " << k;
+  }
+  // And it moved: the trace is not that of a rig standing still.
+  EXPECT_GT(std::abs(a.trace.back().state.x_m - a.trace.front().state.x_m), 5.0);
+}
 
 TEST(MujocoPlant, ContactCreepAtTheStopDoesNotHoldOffTheEnd) {
   // Stopped, the tridem semi-trailer's speed reading creeps at about

@@ -412,6 +412,48 @@ TEST(PlotFigures, WritesSvgAndPng) {
   EXPECT_EQ(entries, 6u);
 }
 
+TEST(PlotFigures, AnOverlayDrawsEveryRunsStartVehicle) {
+  // A stand-in gnuplot keeps the data it was given (then fails, which
+  // write_figures reports): the start outlines of an overlay of two runs
+  // from different starts are both there, those of two runs from one start
+  // once.
+  TempDir tmp;
+  const fs::path kept = tmp.path() / "kept";
+  const fs::path fake = tmp.path() / "fake-gnuplot";
+  std::ofstream(fake) << "#!/bin/sh\ncp -r \"$(dirname \"$1\")\" " << hitchpilot::test::shell_quote(kept.string())
+                      << "\nexit 1\n";
+  fs::permissions(fake, fs::perms::owner_all);
+  std::string moved = kShortScenario;
+  moved.replace(moved.find("[0, 0.3, 0]"), 11, "[3, -2, 0]");
+  make_run(kShortScenario, tmp.path() / "a");
+  make_run(kShortScenario, tmp.path() / "b", "pure-pursuit-trailer");
+  make_run(moved, tmp.path() / "c");
+  hitchpilot::io::FigureOptions options;
+  options.gnuplot = fake.string();
+  auto start_blocks = [&](const std::vector<std::string>& names) {
+    std::vector<RunData> runs;
+    for (const std::string& n : names) runs.push_back(hitchpilot::io::read_run_dir((tmp.path() / n).string()));
+    fs::remove_all(kept);
+    EXPECT_THROW(hitchpilot::io::write_figures(runs, (tmp.path() / "figures").string(), options),
+                 hitchpilot::io::FigureError);
+    // Polylines are blocks of "x y" lines between blank lines.
+    std::istringstream in(read_text(kept / "start.dat"));
+    std::string line;
+    int blocks = 0;
+    bool in_block = false;
+    while (std::getline(in, line)) {
+      const bool blank = line.find_first_not_of(" \t") == std::string::npos;
+      if (!blank && !in_block) ++blocks;
+      in_block = !blank;
+    }
+    return blocks;
+  };
+  const int one = start_blocks({"a"});
+  ASSERT_GT(one, 0);
+  EXPECT_EQ(start_blocks({"a", "b"}), one);  // the same start, drawn once
+  EXPECT_EQ(start_blocks({"a", "c"}), 2 * one);
+}
+
 TEST(PlotFigures, WithoutGnuplotSaysWhatToInstallAndLeavesNothing) {
   TempDir tmp;
   make_run(kShortScenario, tmp.path() / "run");
@@ -547,6 +589,10 @@ std::string stderr_of(F&& f) {
   return out;
 }
 
+// The clock the progress tests drive by hand: no sleep, no race with the scheduler.
+double g_fake_clock_s = 0.0;
+double fake_clock() { return g_fake_clock_s; }
+
 TEST(ReportProgress, QuietWhenDisabledOrQuick) {
   using hitchpilot::cli::Progress;
   EXPECT_EQ(stderr_of([] {
@@ -556,7 +602,8 @@ TEST(ReportProgress, QuietWhenDisabledOrQuick) {
             "");
   // Enabled, but the work ends before the delay: nothing either.
   EXPECT_EQ(stderr_of([] {
-              Progress p("quick", "s", true);
+              Progress p("quick", "s", true, fake_clock);
+              g_fake_clock_s += 0.99 * Progress::kDelay_s;
               p.update(1, 2);
             }),
             "");
@@ -565,13 +612,21 @@ TEST(ReportProgress, QuietWhenDisabledOrQuick) {
 TEST(ReportProgress, ShowsALineAfterTheDelayAndErasesIt) {
   using hitchpilot::cli::Progress;
   const std::string out = stderr_of([] {
-    Progress p("slow", "s simulated", true);
-    ::usleep(static_cast<useconds_t>((Progress::kDelay_s + 0.05) * 1e6));
+    g_fake_clock_s = 100.0;
+    Progress p("slow", "s simulated", true, fake_clock);
+    g_fake_clock_s += 0.9 * Progress::kDelay_s;
+    p.update(4, 10);  // before the delay: not drawn
+    g_fake_clock_s += 0.2 * Progress::kDelay_s;
     p.update(5, 10);
+    g_fake_clock_s += 0.5 * Progress::kInterval_s;
     p.update(6, 10);  // within kInterval_s of the first: not drawn
+    g_fake_clock_s += Progress::kInterval_s;
+    p.update(7, 10);
   });
   EXPECT_EQ(out.rfind("\rslow  [##########          ]  50%  5.0 / 10.0 s simulated", 0), 0u) << out;
+  EXPECT_EQ(out.find("4.0 / 10.0"), std::string::npos) << out;
   EXPECT_EQ(out.find("6.0 / 10.0"), std::string::npos) << out;
+  EXPECT_NE(out.find("\rslow  [##############      ]  70%  7.0 / 10.0 s simulated"), std::string::npos) << out;
   EXPECT_EQ(out.substr(out.size() - 4), "\r\033[K") << "the line is erased at the end";
 }
 

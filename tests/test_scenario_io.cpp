@@ -748,6 +748,23 @@ TEST(ScenarioIo, TraceCsvStartsWithTheSpecColumns) {
   EXPECT_NE(rows[2].find(",stopped,"), std::string::npos);
   // Same input, same bytes.
   EXPECT_EQ(csv, hitchpilot::io::trace_csv(small_result()));
+  // Every mode under the spec's own name.
+  using hitchpilot::DrivingMode;
+  hitchpilot::RunResult modes = small_result();
+  const DrivingMode all[] = {DrivingMode::kForward, DrivingMode::kBackward, DrivingMode::kCorrection,
+                             DrivingMode::kStopped};
+  modes.trace.resize(4, modes.trace.front());
+  for (int i = 0; i < 4; ++i) modes.trace[i].mode = all[i];
+  std::istringstream mode_rows(hitchpilot::io::trace_csv(modes));
+  std::getline(mode_rows, line);
+  std::vector<std::string> names;
+  while (std::getline(mode_rows, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    for (int c = 0; c < 8; ++c) std::getline(cells, cell, ',');  // the 8th column, mode
+    names.push_back(cell);
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"forward", "backward", "correction", "stopped"}));
 }
 
 TEST(ScenarioIo, SummaryJsonHasTheSpecFields) {

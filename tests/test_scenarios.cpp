@@ -61,12 +61,38 @@ TEST_P(ShippedScenario, MeetsTheCoreLimitsWithDefaults) {
   const RunSummary& s = r.summary;
   EXPECT_TRUE(s.reached_end) << s.end_reason;
   EXPECT_FALSE(s.jackknifed);
-  // No chattering: a correction is a whole maneuver, not a flicker.
+  // No chattering: a correction is a whole maneuver, not a flicker. A
+  // maneuver switches modes at most six times (into the correction while
+  // braking, its stop, driving forward, back to reversing while braking, its
+  // stop, reversing), a segment's end twice (its stop, the next gear), and
+  // so does each end retry's pull-away and approach.
   EXPECT_LE(s.corrections, 2);
-  EXPECT_LE(mode_switches(r), 6 * (s.corrections + 1) + 2 * static_cast<int>(sc.path.size()));
-  for (const TraceRow& row : r.trace) {
+  EXPECT_LE(mode_switches(r),
+            6 * s.corrections + 2 * (static_cast<int>(sc.path.size()) + 2 * s.end_retries));
+  // The speed commands keep to the ramp (speed_profile.hpp): up by at most
+  // the acceleration, down by at most the deceleration per period, changing
+  // gear at a standstill, never above the cruise speed. The last row may
+  // be the run's end, which stops at once.
+  const TrackingParams tracking = predictive_params(sc).tracking;
+  const SpeedLimits& limits = tracking.speed;
+  double previous = 0.0;
+  for (std::size_t k = 0; k < r.trace.size(); ++k) {
+    const TraceRow& row = r.trace[k];
     ASSERT_TRUE(std::isfinite(row.steer_command_rad));
     ASSERT_LE(std::abs(row.state.articulation_rad), sc.vehicle.max_articulation());
+    const double v = row.speed_command_mps;
+    ASSERT_LE(std::abs(v), limits.cruise_mps + 1e-12) << "t=" << row.t_s;
+    if (k + 1 < r.trace.size()) {
+      // The command changes gear only once the vehicle stands (its last
+      // ramp step may still cross zero).
+      ASSERT_TRUE(v * previous >= 0.0 || std::abs(row.speed_mps) < tracking.stopped_speed_mps)
+          << "t=" << row.t_s << ": the gear changed from " << previous << " to " << v << " at " << row.speed_mps
+          << " m/s";
+      const bool faster = std::abs(v) > std::abs(previous);
+      const double allowed = (faster ? limits.max_accel_mps2 : limits.max_decel_mps2) * sc.control_period_s;
+      ASSERT_LE(std::abs(v - previous), allowed + 1e-12) << "t=" << row.t_s << ": " << previous << " to " << v;
+    }
+    previous = v;
   }
   if (expectations().at(name) == Kind::kSteadyState) {
     EXPECT_LE(s.lateral_error.steady_state, 0.005);

@@ -204,9 +204,22 @@ TEST(Sampling, UniformMappingIsFixedAndInRange) {
     EXPECT_LT(u, 1.0);
     EXPECT_EQ(u, b.uniform01());
   }
-  // The mapping is the spec's, not the standard library's: pin the first draw.
+  // The mapping is the spec's, not the standard library's: pinned to the
+  // published splitmix64 outputs (Vigna's reference generator from states 0
+  // and 1234567), the first uniform to its 53 top bits times 2^-53, and a
+  // sample's stream to the key docs/sweep.md defines, worked out by hand.
   SampleRng c(0);
-  EXPECT_EQ(c.next_u64(), splitmix64(0));
+  EXPECT_EQ(c.next_u64(), 0xe220a8397b1dcdafULL);
+  EXPECT_EQ(c.next_u64(), 0x6e789e6aa1b965f4ULL);
+  EXPECT_EQ(c.next_u64(), 0x06c45d188009454fULL);
+  SampleRng r(1234567);
+  EXPECT_EQ(r.next_u64(), 6457827717110365317ULL);
+  EXPECT_EQ(r.next_u64(), 3203168211198807973ULL);
+  EXPECT_EQ(r.next_u64(), 9817491932198370423ULL);
+  EXPECT_EQ(SampleRng(0).uniform01(), 0x1.c4415072f63b9p-1);
+  SampleRng keyed = sample_rng(42, 7, 3);  // splitmix64(splitmix64(splitmix64(42) ^ 7) ^ 3)
+  EXPECT_EQ(keyed.next_u64(), 0xbc8f279ec388fb4ULL);
+  EXPECT_EQ(keyed.next_u64(), 0xdde85f1b29c0bf8cULL);
   EXPECT_EQ(SampleRng(5).uniform(Range{2.0, 2.0}), 2.0);
   std::set<int> seen;
   SampleRng d(9);

@@ -27,8 +27,8 @@ inline constexpr int kExitInvalidInput = 2;  // bad scenario or command line; no
 
 inline const char* const kExitCodesText =
     "\nExit status:\n"
-    "  0  success; for `run`: the simulation completed, whatever its result\n"
-    "     (a jackknife or a missed end is a result, reported in summary.json)\n"
+    "  0  success: every simulation completed, whatever its result (a jackknife\n"
+    "     or a missed end is a result, reported in the output, not a failure)\n"
     "  2  invalid input: a bad scenario file or command line; nothing is written\n"
     "  1  any other failure, e.g. the output folder cannot be written\n";
 

@@ -184,8 +184,9 @@ void add_report_commands(CLI::App& app, Action& action) {
                    "    correction) and one line per run\n"
                    "  PREFIXpath.svg/.png           top-down path [m], the control point's trail of\n"
                    "    each run, the vehicle at the start and at the end, the dock or end line\n"
-                   "SVG is 800x450 for papers, PNG 1200x675 for slides. Drawn by gnuplot (Debian\n"
-                   "package gnuplot-nox), which must be on PATH.\n") +
+                   "SVG is 800x450 for papers, PNG 1200x675 for slides; the path figure takes the\n"
+                   "data's shape instead (same width). Drawn by gnuplot (Debian package gnuplot-nox),\n"
+                   "which must be on PATH.\n") +
                kExitCodesText +
                "\nExample:\n"
                "  hitchpilot plot out/docking --out figures --prefix docking-\n");

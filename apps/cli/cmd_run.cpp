@@ -1,10 +1,13 @@
 // `hitchpilot run`, `validate` and `list`.
 
+#include <algorithm>
+#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <optional>
 
 #include "cli_common.hpp"
+#include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/io/report_html.hpp"
 #include "hitchpilot/io/run_output.hpp"
 #include "hitchpilot/io/run_reader.hpp"
@@ -128,6 +131,31 @@ int run_command(const RunOptions& o) {
   return kExitOk;
 }
 
+// A segment whose curvature is within reach can still change it faster than
+// the articulation follows at the scenario's speed; the paper's controller
+// then plans there too (docs/controller.md), which only building it tells
+// (an IPOPT solve per such segment, tens of milliseconds).
+void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
+                     const std::vector<hitchpilot::FeasibilityFinding>& findings) {
+  const hitchpilot::Path path(sc.path);
+  const hitchpilot::PredictiveTrailerController c(sc.vehicle, path, hitchpilot::predictive_params(sc));
+  for (std::size_t i = 0; i < path.segment_count(); ++i) {
+    const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
+    if (!a || !a->planned()) continue;
+    const bool warned = std::any_of(findings.begin(), findings.end(), [i](const hitchpilot::FeasibilityFinding& w) {
+      return w.segment == i && w.kind == hitchpilot::FindingKind::kCurvatureBeyondController;
+    });
+    if (warned) continue;
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "its curvature changes faster than the trailer's articulation can follow at %.2f m/s: the "
+                  "trailer cannot stay on the path there (the paper's controller plans the smallest deviation, "
+                  "%.1f mm at most; hitchpilot params shows the plan)",
+                  sc.speed_mps, 1000.0 * a->plan_summary().offset_max_m);
+    std::cout << "warning: " << file << ": path[" << i << "]: " << buf << "\n";
+  }
+}
+
 int validate_command(const std::vector<std::string>& files) {
   int status = kExitOk;
   for (const std::string& f : files) {
@@ -138,8 +166,10 @@ int validate_command(const std::vector<std::string>& files) {
                 << ")\n";
       // load_scenario_file refused the errors; what is left are warnings,
       // which do not fail validation.
-      for (const auto& w : hitchpilot::io::scenario_feasibility(sc).findings)
+      const auto findings = hitchpilot::io::scenario_feasibility(sc).findings;
+      for (const auto& w : findings)
         std::cout << to_string(w.severity) << ": " << f << ": " << w.field << ": " << w.message << "\n";
+      if (sc.controller == "lombard2026") warn_rate_plans(f, sc, findings);
     } catch (const hitchpilot::io::ScenarioError& e) {
       print_error(e.what());
       status = kExitInvalidInput;
@@ -215,9 +245,11 @@ void add_run_commands(CLI::App& app, Action& action) {
   validate->footer(std::string("Errors read \"error: FILE: FIELD: reason\", FIELD a JSON path such as\n"
                                "path[1].knots[2][0]. The path is checked against the vehicle: curvature it\n"
                                "cannot hold or a cusp needing an articulation jump is an error; curvature\n"
-                               "beyond the controller's articulation limit or a leg shorter than the trailer\n"
-                               "wheelbase is a warning (\"warning: FILE: FIELD: reason\" on stdout), which\n"
-                               "does not fail. Exit status 0 when every file is valid, 2 otherwise.\n"));
+                               "beyond the controller's articulation limit, for lombard2026 a curvature that\n"
+                               "changes faster than the articulation follows at the scenario's speed (where it\n"
+                               "plans), or a leg shorter than the trailer wheelbase is a warning (\"warning:\n"
+                               "FILE: FIELD: reason\" on stdout), which does not fail. Exit status 0 when every\n"
+                               "file is valid, 2 otherwise.\n"));
 
   CLI::App* list = app.add_subcommand("list", "Print the available controller and plant names");
 

@@ -47,14 +47,20 @@ inline std::string progress_text(const std::string& label, double done, double t
   return line;
 }
 
+/// Seconds on a monotonic clock; a test gives its own.
+using SecondsClock = double (*)();
+inline double steady_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 class Progress {
  public:
   static constexpr double kDelay_s = 1.0;
   static constexpr double kInterval_s = 0.1;
 
   /// enabled: usually stderr_is_interactive() && !quiet.
-  Progress(std::string label, std::string unit, bool enabled)
-      : label_(std::move(label)), unit_(std::move(unit)), enabled_(enabled), start_(Clock::now()) {}
+  Progress(std::string label, std::string unit, bool enabled, SecondsClock now = steady_seconds)
+      : label_(std::move(label)), unit_(std::move(unit)), enabled_(enabled), now_(now), start_s_(now()) {}
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
   ~Progress() { finish(); }
@@ -63,10 +69,11 @@ class Progress {
 
   void update(double done, double total) {
     if (!enabled_) return;
-    const double elapsed_s = seconds_since(start_);
+    const double now_s = now_();
+    const double elapsed_s = now_s - start_s_;
     if (elapsed_s < kDelay_s) return;
-    if (shown_ && seconds_since(last_draw_) < kInterval_s) return;
-    last_draw_ = Clock::now();
+    if (shown_ && now_s - last_draw_s_ < kInterval_s) return;
+    last_draw_s_ = now_s;
     shown_ = true;
     // "\r" back to the line start, ESC[K erases what a longer line left.
     std::fprintf(stderr, "\r%s\033[K", progress_text(label_, done, total, unit_, elapsed_s).c_str());
@@ -82,15 +89,11 @@ class Progress {
   }
 
  private:
-  using Clock = std::chrono::steady_clock;
-  static double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  }
-
   std::string label_, unit_;
   bool enabled_;
   bool shown_ = false;
-  Clock::time_point start_, last_draw_;
+  SecondsClock now_;
+  double start_s_ = 0.0, last_draw_s_ = 0.0;
 };
 
 }  // namespace hitchpilot::cli

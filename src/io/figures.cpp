@@ -371,7 +371,16 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   // axes get their own scales and the bodies, which would be distorted, are
   // left out.
   Bounds with_bodies = bounds;
-  const std::string start_outline = outline_file(runs[0], runs[0].trace.front(), with_bodies);
+  // Every run's start, each different one once: runs of one scenario share
+  // theirs, an overlay of several scenarios does not.
+  std::string start_outline;
+  std::vector<std::string> starts_seen;
+  for (const RunData& run : runs) {
+    std::string outline = outline_file(run, run.trace.front(), with_bodies);
+    if (std::find(starts_seen.begin(), starts_seen.end(), outline) != starts_seen.end()) continue;
+    start_outline += outline;
+    starts_seen.push_back(std::move(outline));
+  }
   std::vector<std::string> end_outlines;
   for (const RunData& run : runs) end_outlines.push_back(outline_file(run, run.trace.back(), with_bodies));
   const double span_x = with_bodies.max_x - with_bodies.min_x, span_y = with_bodies.max_y - with_bodies.min_y;

@@ -2,7 +2,9 @@
 // the file in headless Chromium (Debian's, driven by playwright-core), plays
 // the replay and checks that it moves, that the plots hold the run's data
 // (as many points as trace.csv has rows, the last error equal to
-// summary.json's final error) and that the page asks nothing of the network.
+// summary.json's final error), that the fitted view at the end holds the
+// dock and the path clear of the scale bar, and that the page asks nothing
+// of the network.
 // Saves a screenshot (the artefact, and the README picture through
 // scripts/make_figures.sh).
 //
@@ -177,6 +179,35 @@ try {
   await page.locator('body').press('End');
   const atEnd = await page.evaluate(() => window.hitchpilotReport.time);
   check(Math.abs(atEnd - start.tEnd) < 1e-9, 'End jumps to the end', `${atEnd} s`);
+
+  // --- the fitted view at the end: the dock and the path on the canvas, none
+  // of them under the scale bar (where the dock once read as the label's
+  // background). Other window sizes change the canvas's shape, and so the fit.
+  const viewport = page.viewportSize();
+  for (const size of [viewport, { width: 1500, height: 1000 }, { width: 900, height: 700 }]) {
+    await page.setViewportSize(size);
+    // The resize reaches the replay through a ResizeObserver and one animation frame.
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const view = await page.evaluate(() => window.hitchpilotReport.replayLayout());
+    const bar = view.scaleBar;
+    const onCanvas = ([x, y]) => x >= 0 && x <= view.width && y >= 0 && y <= view.height;
+    // Above the bar's rows across the whole width, not only outside its box:
+    // the bar's length follows the zoom's round step (5 m at one size, 10 m at
+    // another), and a view that misses it only by that chance is not fitted.
+    const aboveBar = ([, y]) => y < bar.top;
+    const at = `${size.width}x${size.height} window, ${view.width}x${view.height} canvas`;
+    const dock = view.goals.find((g) => g.dock);
+    const xs = dock ? dock.points.map((p) => p[0]) : [];
+    const ys = dock ? dock.points.map((p) => p[1]) : [];
+    const dockBox = `dock x ${Math.min(...xs).toFixed(1)}..${Math.max(...xs).toFixed(1)}, y ${Math.min(...ys).toFixed(1)}..${Math.max(...ys).toFixed(1)} px`;
+    const barBox = `bar x ${bar.left.toFixed(1)}..${bar.right.toFixed(1)}, y ${bar.top.toFixed(1)}..${bar.bottom.toFixed(1)} px`;
+    check(dock && dock.points.every(onCanvas), 'at the end the fitted view holds the dock', `${at}: ${dockBox}`);
+    check(dock && dock.points.every(aboveBar), 'the dock is clear of the scale bar', `${at}: ${dockBox}; ${barBox}`);
+    const path = view.paths.flat();
+    check(path.every(onCanvas) && path.every(aboveBar), 'the path is on the canvas and clear of the scale bar', at);
+  }
+  await page.setViewportSize(viewport);
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 
   check(outside.length === 0, 'no request leaves the file', outside.join(' '));
   check(problems.length === 0, 'no script errors', problems.join('; '));

@@ -357,6 +357,17 @@ function main() {
       const [x, y] = replay.toScreen(p.rear[0], p.rear[1]);
       return { x, y };
     },
+    // Where the replay's fixed parts are on the canvas, in CSS pixels.
+    replayLayout() {
+      const screen = (pts) => pts.map(([x, y]) => replay.toScreen(x, y));
+      return {
+        width: replay.cssWidth,
+        height: replay.cssHeight,
+        scaleBar: replay.scaleBarBox,
+        goals: replay.paths.map((p) => ({ dock: p.goal.dock, points: screen(p.goal.points) })),
+        paths: replay.paths.map((p) => screen(p.segments.flatMap((s) => Array.from(s.x, (x, i) => [x, s.y[i]])))),
+      };
+    },
   };
   document.body.dataset.ready = 'true';
 }

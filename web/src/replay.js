@@ -6,6 +6,10 @@
 import { rowAt } from './data.js';
 
 const HALF_PI = Math.PI / 2;
+// The scale bar and its labels take about the bottom 37 CSS pixels of the
+// canvas; fit() keeps this band free of the world, so that the bar never
+// covers what it measures (a dock under the label reads as its background).
+const SCALE_BAR_BAND = 44;
 
 function unit(angle) {
   return [Math.cos(angle), Math.sin(angle)];
@@ -127,6 +131,8 @@ export class Replay {
     let reach = 0;
     for (const run of this.runs) {
       for (const seg of run.path) for (let i = 0; i < seg.x.length; i++) add(seg.x[i], seg.y[i]);
+      // The dock lies beyond the path's end, behind the trailer's rear.
+      for (const [x, y] of goalPolygon(run).points) add(x, y);
       for (let i = 0; i < run.rows; i++) {
         add(run.x[i], run.y[i]);
         add(run.controlX[i], run.controlY[i]);
@@ -166,11 +172,10 @@ export class Replay {
 
   fit() {
     const b = this.bounds;
-    this.view = {
-      x: (b.minX + b.maxX) / 2,
-      y: (b.minY + b.maxY) / 2,
-      scale: Math.min(this.cssWidth / (b.maxX - b.minX), this.cssHeight / (b.maxY - b.minY)),
-    };
+    const height = Math.max(1, this.cssHeight - SCALE_BAR_BAND);
+    const scale = Math.min(this.cssWidth / (b.maxX - b.minX), height / (b.maxY - b.minY));
+    // Centred in the canvas above the band, not in the whole canvas.
+    this.view = { x: (b.minX + b.maxX) / 2, y: (b.minY + b.maxY) / 2 - SCALE_BAR_BAND / 2 / scale, scale };
     this.userMoved = false;
   }
 
@@ -457,7 +462,16 @@ export class Replay {
     ctx.fillStyle = '#333';
     ctx.font = '12px system-ui, sans-serif';
     ctx.textBaseline = 'bottom';
-    ctx.fillText(`${step} m`, x + len + 6, y + 4);
-    ctx.fillText('x east, y north', x, y - 8);
+    const label = `${step} m`;
+    const axes = 'x east, y north';
+    ctx.fillText(label, x + len + 6, y + 4);
+    ctx.fillText(axes, x, y - 8);
+    // Kept for the browser test, which checks that no world object lies under the bar.
+    this.scaleBarBox = {
+      left: x - 1,
+      top: y - 8 - ctx.measureText(axes).actualBoundingBoxAscent,
+      right: Math.max(x + len + 6 + ctx.measureText(label).width, x + ctx.measureText(axes).width),
+      bottom: y + 4,
+    };
   }
 }
