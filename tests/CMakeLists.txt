@@ -7,7 +7,7 @@ add_custom_target(hitchpilot_tests)
 add_dependencies(hitchpilot_tests hitchpilot_cli)
 
 # hitchpilot_test(NAME SOURCES... [TIMEOUT SECONDS]): TIMEOUT bounds each of
-# its tests, for those whose point is bounded time (CTest's default is 1500 s).
+# its tests, for those whose point is bounded time (without it CTest's default applies).
 function(hitchpilot_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "TIMEOUT" "")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})

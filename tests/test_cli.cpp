@@ -184,14 +184,14 @@ TEST(Cli, ValidateReportsEachFile) {
 
 TEST(Cli, ValidateWarnsWhereThePapersControllerPlans) {
   // semi-trailer-dock's turn is within the articulation the controller
-  // holds, but its curvature rises faster than the articulation follows at
-  // 1 m/s: the controller plans there, and validate says so. Where the
+  // holds, but its curvature rises faster per metre than the articulation
+  // follows: the controller plans there, and validate says so. Where the
   // curvature warning already says it (docking), once is enough.
   TempDir tmp;
   const std::string dir = std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/";
   const CliResult semi = run_cli({"validate", dir + "semi-trailer-dock.json"}, tmp.path());
   EXPECT_EQ(semi.status, 0) << semi.err;
-  EXPECT_NE(semi.out.find("warning: " + dir + "semi-trailer-dock.json: path[0]: its curvature changes faster"),
+  EXPECT_NE(semi.out.find("warning: " + dir + "semi-trailer-dock.json: path[0]: its curvature changes faster per metre"),
             std::string::npos)
       << semi.out;
   const CliResult docking = run_cli({"validate", dir + "docking.json"}, tmp.path());

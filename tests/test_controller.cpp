@@ -287,15 +287,16 @@ TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
     // Release, 183 s under the sanitizers); one trial in four keeps both.
     sc.predictive.plan_beyond_reach = trial % 4 == 0;
     for (const std::string& name : controller_names()) {
-      // The NMPC solves with IPOPT at every step (milliseconds): one trial
-      // in twelve, over a shorter stretch, keeps it in at a bearable cost.
+      // The NMPC solves with IPOPT at every step (milliseconds): two trials
+      // in twelve, one forward and one reversing (odd trials reverse), over
+      // a shorter stretch, keep it in at a bearable cost.
       const bool nmpc = name == "nmpc";
-      if (nmpc && trial % 12 != 0) continue;
+      if (nmpc && trial % 12 != 0 && trial % 12 != 7) continue;
       auto c = make_controller(sc, *path, name);
       KinematicPlant plant(sc.vehicle, {});
       plant.reset(initial_state(sc), 0.0, 0.0);
       c->reset({0.0, plant.state(), 0.0, 0.0});
-      for (int k = 0; k < (nmpc ? 150 : 400); ++k) {
+      for (int k = 0; k < (nmpc ? 100 : 400); ++k) {
         const Command cmd = c->step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
         ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps)) << name << " trial " << trial;
         ASSERT_LE(std::abs(cmd.steer_rad), sc.vehicle.max_steer_rad);

@@ -178,19 +178,22 @@ LinearSteadyState linear_steady_state(const VehicleGeometry& g, const DynamicPar
 
 TEST(DynamicPlant, SteadyTurningMatchesTheLinearSingleTrackModel) {
   // Held steering at a steady speed, the plant settles on a circle whose
-  // departure from the kinematic one (tyre slip: the tractor understeers
-  // slightly, the trailer runs at a slip angle and articulates less) is what
-  // the linear model predicts. At about 0.4 m/s^2 of lateral acceleration,
-  // where Fiala's brush model is within about 1.5 % of linear, at three
-  // speeds (the m omega U terms grow with speed) and angles small enough
-  // for the model's small-angle forms (articulation at most 0.11 rad);
-  // rolling resistance off, so no drawbar force turns into lateral force.
+  // departure from the kinematic one (tyre slip: the trailer runs at a slip
+  // angle and articulates less, the tractor understeers slightly) is the
+  // linear model's. Each departure is taken from its own model's kinematic
+  // limit: the plant's from the exact kinematic circle, the linear model's
+  // from its small-angle one (it is fed tan(delta), so the tractor's limits
+  // agree). At about 0.4 m/s^2 of lateral acceleration, at three speeds (the
+  // m omega U terms grow with speed); rolling resistance off, so no drawbar
+  // force turns into lateral force.
   const VehicleGeometry g;
+  const double L1 = g.tractor_wheelbase_m, L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
   DynamicPlantSettings ds;
   ds.rolling_resistance = 0.0;
   for (const auto& [U, delta] : {std::pair{5.0, 0.05}, std::pair{6.5, 0.03}, std::pair{8.0, 0.02}}) {
     SCOPED_TRACE(U);
     DynamicPlant plant(g, ds);
+    ASSERT_EQ(plant.params().trailer_axles, 1);  // as the linear model has it
     plant.reset({}, delta, U);
     const double dt = 0.02;
     for (int k = 0; k < 3000; ++k) plant.advance({delta, U}, dt);  // 60 s
@@ -199,20 +202,29 @@ TEST(DynamicPlant, SteadyTurningMatchesTheLinearSingleTrackModel) {
     const double omega = (plant.state().heading_rad - h0) / (250 * dt);
     const double phi = plant.state().articulation_rad;
     ASSERT_NEAR(plant.speed_mps(), U, 1e-3 * U);
-    const LinearSteadyState lin = linear_steady_state(g, plant.params(), delta, U);
-    // The kinematic circle at the same steering, small angles as the linear model.
-    const double omega_kin = U * delta / g.tractor_wheelbase_m;
-    const double phi_kin = omega_kin * (g.hitch_offset_m + g.trailer_wheelbase_m) / U;
-    std::printf("U %.1f m/s, steer %.2f rad: omega %.6f (linear %.6f, kinematic %.6f) rad/s, "
-                "phi %.5f (linear %.5f, kinematic %.5f) rad\n",
-                U, delta, omega, lin.omega_radps, omega_kin, phi, lin.phi_rad, phi_kin);
-    // The trailer's slip takes 2 to 4 % off the articulation: the linear
-    // model gives that within a tenth. The tractor is nearly neutral (its
-    // yaw rate departs by under 0.5 %): there the linear model must hold the
-    // yaw rate to a tenth of a percent.
-    EXPECT_LT(phi, phi_kin - 0.015 * phi_kin);
-    EXPECT_NEAR(phi - phi_kin, lin.phi_rad - phi_kin, 0.10 * std::abs(lin.phi_rad - phi_kin));
-    EXPECT_NEAR(omega, lin.omega_radps, 1e-3 * omega_kin);
+    // The exact kinematic circle: the rear axle on radius R1, the hitch M
+    // behind it on Rh, the trailer axle L2 behind the hitch.
+    const double R1 = L1 / std::tan(delta), Rh = std::hypot(R1, M);
+    const double omega_kin = U / R1, phi_kin = std::atan(M / R1) + std::asin(L2 / Rh);
+    const LinearSteadyState lin = linear_steady_state(g, plant.params(), std::tan(delta), U);
+    const double phi_kin_lin = omega_kin * (M + L2) / U;  // the linear model's own limit
+    const double dphi = phi - phi_kin, dphi_lin = lin.phi_rad - phi_kin_lin;
+    const double domega = omega - omega_kin, domega_lin = lin.omega_radps - omega_kin;
+    std::printf("U %.1f m/s, steer %.2f rad: yaw rate %.6f rad/s (kinematic %.6f; departure %.2e, linear %.2e), "
+                "articulation %.5f rad (kinematic %.5f; departure %.2e, linear %.2e)\n",
+                U, delta, omega, omega_kin, domega, domega_lin, phi, phi_kin, dphi, dphi_lin);
+    // The trailer's slip takes several percent off the articulation. What
+    // the linear model drops adds up to about 3 % of that departure (Fiala's
+    // curvature about 1.6 % of the force at these slips, the low-speed slip
+    // blend 0.2 to 0.5 %, second-order angles about phi^2): held to 10 %.
+    EXPECT_LT(dphi, -0.02 * phi_kin);
+    EXPECT_NEAR(dphi, dphi_lin, 0.10 * std::abs(dphi_lin));
+    // The tractor is nearly neutral: its yaw departure is the small
+    // difference of front and rear slips, where the dropped terms weigh as
+    // much as the kept ones; it understeers, within twice the linear model's.
+    EXPECT_LT(domega_lin, 0.0);
+    EXPECT_LT(domega, 0.0);
+    EXPECT_GT(domega, 2.0 * domega_lin);
   }
 }
 

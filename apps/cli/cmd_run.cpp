@@ -131,10 +131,11 @@ int run_command(const RunOptions& o) {
   return kExitOk;
 }
 
-// A segment whose curvature is within reach can still change it faster than
-// the articulation follows at the scenario's speed; the paper's controller
-// then plans there too (docs/controller.md), which only building it tells
-// (an IPOPT solve per such segment, tens of milliseconds).
+// A segment whose curvature is within reach can still change it faster, per
+// metre of travel, than the share of full steering the anticipation plans
+// with can change the articulation; the paper's controller then plans there
+// too (docs/controller.md), which only building it tells (an IPOPT solve per
+// such segment, tens of milliseconds).
 void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
                      const std::vector<hitchpilot::FeasibilityFinding>& findings) {
   const hitchpilot::Path path(sc.path);
@@ -148,10 +149,11 @@ void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
     if (warned) continue;
     char buf[320];
     std::snprintf(buf, sizeof buf,
-                  "its curvature changes faster than the trailer's articulation can follow at %.2f m/s: the "
-                  "trailer cannot stay on the path there (the paper's controller plans the smallest deviation, "
-                  "%.1f mm at most; hitchpilot params shows the plan)",
-                  sc.speed_mps, 1000.0 * a->plan_summary().offset_max_m);
+                  "its curvature changes faster per metre than the trailer's articulation can follow "
+                  "(controller.anticipation: the share of full steering planned with): the trailer cannot stay on "
+                  "the path there (the paper's controller plans the smallest deviation, %.1f mm at most at "
+                  "%.2f m/s; hitchpilot params shows the plan)",
+                  1000.0 * a->plan_summary().offset_max_m, sc.speed_mps);
     std::cout << "warning: " << file << ": path[" << i << "]: " << buf << "\n";
   }
 }
@@ -246,10 +248,10 @@ void add_run_commands(CLI::App& app, Action& action) {
                                "path[1].knots[2][0]. The path is checked against the vehicle: curvature it\n"
                                "cannot hold or a cusp needing an articulation jump is an error; curvature\n"
                                "beyond the controller's articulation limit, for lombard2026 a curvature that\n"
-                               "changes faster than the articulation follows at the scenario's speed (where it\n"
-                               "plans), or a leg shorter than the trailer wheelbase is a warning (\"warning:\n"
-                               "FILE: FIELD: reason\" on stdout), which does not fail. Exit status 0 when every\n"
-                               "file is valid, 2 otherwise.\n"));
+                               "changes faster per metre than the articulation follows (where it plans), or a\n"
+                               "leg shorter than the trailer wheelbase is a warning (\"warning: FILE: FIELD:\n"
+                               "reason\" on stdout), which does not fail. Exit status 0 when every file is\n"
+                               "valid, 2 otherwise.\n"));
 
   CLI::App* list = app.add_subcommand("list", "Print the available controller and plant names");
 
