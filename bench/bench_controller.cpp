@@ -75,9 +75,19 @@ void BM_Run_Docking300s(benchmark::State& st) {
 }
 
 // A plant stepped through 300 s of simulated time at the 20 ms control period
-// with a slow steering sweep, forward then back: the plant's own cost.
-void BM_Plant_300s(benchmark::State& st, const std::string& plant_name) {
-  const Scenario sc;
+// with a slow steering sweep, forward then back: the plant's own cost. The
+// preset (empty: the pickup default) sets the wheel count: 6 for the
+// pickup, 14 for the tridem semi-trailer (semi-trailer-dock's rig).
+void BM_Plant_300s(benchmark::State& st, const std::string& plant_name, const std::string& preset) {
+  Scenario sc;
+  if (!preset.empty()) {
+    sc.dynamic.preset = preset;
+    if (preset == "semi-trailer") {
+      sc.vehicle.tractor_wheelbase_m = 3.8, sc.vehicle.trailer_wheelbase_m = 10.0, sc.vehicle.hitch_offset_m = -0.5;
+      sc.dynamic.trailer_axles = 3;
+      sc.dynamic.axle_spread_m = 1.31;
+    }
+  }
   for (auto _ : st) {
     auto plant = make_plant(sc, plant_name);
     plant->reset({}, 0.0, 0.0);
@@ -88,7 +98,11 @@ void BM_Plant_300s(benchmark::State& st, const std::string& plant_name) {
 
 void register_all() {
   for (const std::string& p : plant_names())
-    benchmark::RegisterBenchmark(("Plant/" + p + "/300s").c_str(), BM_Plant_300s, p)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("Plant/" + p + "/300s").c_str(), BM_Plant_300s, p, "")->Unit(benchmark::kMillisecond);
+  for (const std::string& p : {"dynamic", "mujoco"})
+    benchmark::RegisterBenchmark(("Plant/" + p + "/tridem_semi_300s").c_str(), BM_Plant_300s, std::string(p),
+                                 "semi-trailer")
+        ->Unit(benchmark::kMillisecond);
   for (const std::string& c : controller_names()) {
     benchmark::RegisterBenchmark(("Call/" + c + "/forward").c_str(), BM_Call, c, Where::kForward, 0.0);
     benchmark::RegisterBenchmark(("Call/" + c + "/near_cusp").c_str(), BM_Call, c, Where::kNearCusp, 0.0);

@@ -686,16 +686,18 @@ TEST(ScenarioIo, DuplicateKeyIsRefused) {
 }
 
 TEST(ScenarioIo, ShippedScenariosAreValid) {
-  const fs::path dir = fs::path(HITCHPILOT_SOURCE_DIR) / "scenarios";
+  // scenarios/ and the measurement scenarios under examples/ (the scripts
+  // that run them would fail late on a broken one).
   int count = 0;
-  if (fs::is_directory(dir)) {
-    for (const auto& entry : fs::directory_iterator(dir)) {
+  for (const char* sub : {"scenarios", "examples"}) {
+    const fs::path dir = fs::path(HITCHPILOT_SOURCE_DIR) / sub;
+    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
       if (entry.path().extension() != ".json") continue;
       ++count;
       EXPECT_NO_THROW(hitchpilot::io::load_scenario_file(entry.path().string())) << entry.path();
     }
   }
-  if (count == 0) GTEST_SKIP() << "no scenarios in " << dir;
+  EXPECT_GE(count, 11);  // nine shipped, two S-bends
 }
 
 // --- run outputs -------------------------------------------------------------
