@@ -144,6 +144,15 @@ std::string polyline_block(const std::vector<Vec2>& pts, Bounds& bounds) {
   return out + "\n";  // a blank line ends one polyline
 }
 
+// Appends `text` to `into` unless an equal text was appended before; true
+// when appended. What several runs share (a path, a start) is drawn once.
+bool append_once(std::string& into, std::vector<std::string>& seen, std::string text) {
+  if (std::find(seen.begin(), seen.end(), text) != seen.end()) return false;
+  into += text;
+  seen.push_back(std::move(text));
+  return true;
+}
+
 std::string trail_file(const RunData& run, Bounds& bounds) {
   const std::size_t n = run.trace.size();
   const std::size_t stride = std::max<std::size_t>(1, (n + kMaxPathPoints - 1) / kMaxPathPoints);
@@ -352,16 +361,13 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     write_text(tmp.at("run" + k + "-trail.dat"), trail_file(runs[i], bounds));
   }
   std::string path_text, goal_text;
-  // Paths of different scenarios are all drawn; the same one only once.
+  // Paths of different scenarios are all drawn; the same one only once (its
+  // points, added to the bounds again, change nothing there).
   std::vector<std::string> paths_seen;
   for (const RunData& run : runs) {
-    Bounds ignored;
     std::string text;
-    for (const auto& seg : sample_path(Path(run.scenario.path), 0.1)) text += polyline_block(seg, ignored);
-    if (std::find(paths_seen.begin(), paths_seen.end(), text) != paths_seen.end()) continue;
-    paths_seen.push_back(text);
-    for (const auto& seg : sample_path(Path(run.scenario.path), 0.1)) path_text += polyline_block(seg, bounds);
-    goal_text += polyline_block(goal_polygon(run), bounds);
+    for (const auto& seg : sample_path(Path(run.scenario.path), 0.1)) text += polyline_block(seg, bounds);
+    if (append_once(path_text, paths_seen, std::move(text))) goal_text += polyline_block(goal_polygon(run), bounds);
   }
   write_text(tmp.at("path.dat"), path_text);
   write_text(tmp.at("goal.dat"), goal_text);
@@ -375,12 +381,7 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   // theirs, an overlay of several scenarios does not.
   std::string start_outline;
   std::vector<std::string> starts_seen;
-  for (const RunData& run : runs) {
-    std::string outline = outline_file(run, run.trace.front(), with_bodies);
-    if (std::find(starts_seen.begin(), starts_seen.end(), outline) != starts_seen.end()) continue;
-    start_outline += outline;
-    starts_seen.push_back(std::move(outline));
-  }
+  for (const RunData& run : runs) append_once(start_outline, starts_seen, outline_file(run, run.trace.front(), with_bodies));
   std::vector<std::string> end_outlines;
   for (const RunData& run : runs) end_outlines.push_back(outline_file(run, run.trace.back(), with_bodies));
   const double span_x = with_bodies.max_x - with_bodies.min_x, span_y = with_bodies.max_y - with_bodies.min_y;
