@@ -77,13 +77,14 @@ void BM_Run_Docking300s(benchmark::State& st) {
 // A plant stepped through 300 s of simulated time at the 20 ms control period
 // with a slow steering sweep, forward then back: the plant's own cost. The
 // preset (empty: the pickup default) sets the wheel count: 6 for the
-// pickup, 14 for the tridem semi-trailer (semi-trailer-dock's rig).
+// pickup, 10 for the tridem semi-trailer (semi-trailer-dock's rig).
 void BM_Plant_300s(benchmark::State& st, const std::string& plant_name, const std::string& preset) {
   Scenario sc;
   if (!preset.empty()) {
     sc.dynamic.preset = preset;
     if (preset == "semi-trailer") {
       sc.vehicle.tractor_wheelbase_m = 3.8, sc.vehicle.trailer_wheelbase_m = 10.0, sc.vehicle.hitch_offset_m = -0.5;
+      sc.vehicle.max_steer_rate_radps = 0.5;
       sc.dynamic.trailer_axles = 3;
       sc.dynamic.axle_spread_m = 1.31;
     }
