@@ -45,18 +45,20 @@ TEST(ErrorStats, ASineHasItsClosedFormStatistics) {
 }
 
 TEST(ErrorStats, TheSteadyStateIsTheMeanOverTheLastTwentySecondsOnly) {
-  // 0.5 m for 40 s, then 0.1 m for the last 20 s: the steady state sees only
-  // the last part, the rms and the maximum all of it.
+  // 0.5 m for 40 s, then 0.1 m for 15 s and 0.3 m for the last 5 s, every
+  // 0.1 s: the steady state is the mean over the last 20 s (201 samples),
+  // which neither a shorter window (0.3) nor a longer one (above 0.15)
+  // gives; the rms and the maximum see all of it.
   std::vector<double> t, e;
   for (int k = 0; k <= 600; ++k) {
     t.push_back(0.1 * k);
-    e.push_back(t.back() < 40.0 - 1e-9 ? 0.5 : -0.1);
+    e.push_back(t.back() < 40.0 - 1e-9 ? 0.5 : (t.back() < 55.0 - 1e-9 ? -0.1 : 0.3));
   }
   const ErrorStats st = error_stats(t, e);
-  EXPECT_NEAR(st.steady_state, 0.1, 1e-12);
+  EXPECT_NEAR(st.steady_state, (150 * 0.1 + 51 * 0.3) / 201.0, 1e-12);
   EXPECT_DOUBLE_EQ(st.max_abs, 0.5);
-  EXPECT_DOUBLE_EQ(st.final_abs, 0.1);
-  EXPECT_NEAR(st.rms, std::sqrt((400 * 0.25 + 201 * 0.01) / 601.0), 1e-12);
+  EXPECT_DOUBLE_EQ(st.final_abs, 0.3);
+  EXPECT_NEAR(st.rms, std::sqrt((400 * 0.25 + 150 * 0.01 + 51 * 0.09) / 601.0), 1e-12);
   // A run shorter than the window: the mean over all of it.
   const ErrorStats short_run = error_stats({0.0, 1.0, 2.0}, {0.1, -0.2, 0.6});
   EXPECT_NEAR(short_run.steady_state, 0.3, 1e-12);
