@@ -90,6 +90,30 @@ TEST(Comparison, RowsAndTablesCarryEveryRun) {
   EXPECT_NE(md.find("| lombard2026 | end |"), std::string::npos);
   EXPECT_NE(md.find("| pure-pursuit | JACKKNIFE |"), std::string::npos);
   EXPECT_NE(md.find("Machine: test machine"), std::string::npos);
+  // Neither has a solver: empty solver columns, no solver line.
+  EXPECT_NE(csv.find(",,,\n"), std::string::npos);
+  EXPECT_EQ(md.find("solver:"), std::string::npos);
+}
+
+TEST(Comparison, ASolversCountsAreInBothFiles) {
+  std::vector<ComparisonRow> rows;
+  for (const char* c : {"lombard2026", "pure-pursuit"}) rows.push_back(compare_one(line(Direction::kBackward, 0.3), c, ""));
+  rows[1].summary.controller = "nmpc";
+  rows[1].summary.solver = SolverCounts{400, 3, 7, 2, 600};
+  const std::string csv = io::comparison_csv(rows);
+  EXPECT_NE(csv.find(",solver_solves,solver_failures,solver_not_converged\n"), std::string::npos);
+  // The row with a solver ends in its counts, the other in empty cells.
+  const std::size_t nmpc_row = csv.find("\nline,nmpc,");
+  ASSERT_NE(nmpc_row, std::string::npos);
+  EXPECT_EQ(csv.substr(csv.find('\n', nmpc_row + 1) - 8, 8), ",400,3,7");
+  const std::size_t lombard_row = csv.find("\nline,lombard2026,");
+  ASSERT_NE(lombard_row, std::string::npos);
+  EXPECT_EQ(csv.substr(csv.find('\n', lombard_row + 1) - 3, 3), ",,,");
+  const std::string md = io::comparison_markdown(rows, "test machine");
+  EXPECT_NE(md.find("nmpc solver: 400 solves, 3 failed (result not used), 7 at the iteration limit (used), "
+                    "2 cold starts, 1.50 iterations per solve."),
+            std::string::npos)
+      << md;
 }
 
 TEST(Comparison, RmsRateOfARamp) {

@@ -616,9 +616,13 @@ TEST(EndRetry, ANoisySensorDoesNotAcceptAStopOutsideTheTolerance) {
 }
 
 TEST(EndRetry, ThePeersDoNotRetryUnlessAsked) {
-  // Their laws leave an offset at the end that a new approach repeats.
+  // Their laws leave an offset at the end that a new approach repeats. With
+  // softer gains than their defaults (their defaults before 2026-12-18) the
+  // first approach misses here, so a retry, when asked for, is taken.
   Scenario sc = short_dock(0);
   sc.predictive.tracking.end_retries.reset();
+  sc.baseline.hitch_gain_per_m = 1.0 / sc.vehicle.tractor_wheelbase_m;
+  sc.baseline.lookahead_m = std::max(0.8 * sc.vehicle.trailer_wheelbase_m, 2.0 * sc.vehicle.tractor_wheelbase_m);
   EXPECT_EQ(run_scenario(sc, "pure-pursuit-trailer").summary.end_retries, 0);
   EXPECT_GE(run_scenario(sc, "lombard2026").summary.end_retries, 1);
   sc.predictive.tracking.end_retries = 1;
@@ -979,4 +983,180 @@ TEST(Latency, CompensatedTheStopIsOnTimeWithoutCreepingBack) {
     ASSERT_TRUE(r.summary.reached_end) << r.summary.end_reason;
     EXPECT_LT(r.summary.end_distance_m, 2.0 * sc.predictive.tracking.speed.stop_tolerance_m);
   }
+}
+
+// What an embedder's loop may do that the simulator never does: call before
+// reset(), engage on a moving vehicle, read the same sample twice, send an
+// articulation on another branch, step the clock back.
+namespace {
+
+PredictiveTrailerController line_controller(const VehicleGeometry& g) {
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  return PredictiveTrailerController(g, Path({{Direction::kForward, {{0, 0, 0, 0}, {40, 0, 0, 0}}}}), p);
+}
+
+Measurement on_line(const VehicleGeometry& g, double t, double speed) {
+  return {t, state_from_trailer(g, {5.0, 0.1, 0.0}, 0.0), speed, 0.0};
+}
+
+}  // namespace
+
+TEST(EmbeddingContract, AStepBeforeResetIsASafeStop) {
+  const VehicleGeometry g;
+  PredictiveTrailerController c = line_controller(g);
+  const Measurement m = on_line(g, 0.0, 0.0);
+  const Command before = c.step(m);
+  EXPECT_EQ(before.status, ControlStatus::kNotReset);
+  EXPECT_EQ(before.speed_mps, 0.0);
+  EXPECT_STREQ(to_string(before.status), "not-reset");
+  c.reset(m);
+  EXPECT_EQ(c.step(m).status, ControlStatus::kOk);
+}
+
+TEST(EmbeddingContract, EngagedOnAMovingVehicleTheSpeedCommandStartsFromItsSpeed) {
+  const VehicleGeometry g;
+  const double per_period = TrackingParams{}.speed.max_accel_mps2 * 0.02;
+  for (double speed : {1.0, 0.5}) {
+    PredictiveTrailerController c = line_controller(g);
+    c.reset(on_line(g, 0.0, speed));
+    const Command cmd = c.step(on_line(g, 0.02, speed));
+    EXPECT_EQ(cmd.status, ControlStatus::kOk);
+    // Toward the cruise speed by at most one period's acceleration, not a brake to 0.008 m/s.
+    EXPECT_NEAR(cmd.speed_mps, speed, per_period + 1e-12) << speed;
+  }
+  // Standing (below the dither band), it starts from a stop as before.
+  PredictiveTrailerController c = line_controller(g);
+  c.reset(on_line(g, 0.0, 0.005));
+  EXPECT_LE(c.step(on_line(g, 0.02, 0.005)).speed_mps, per_period + 1e-12);
+}
+
+TEST(EmbeddingContract, TheSameSampleReadTwiceMovesNothing) {
+  const VehicleGeometry g;
+  PredictiveTrailerController c = line_controller(g);
+  c.reset(on_line(g, 0.0, 0.0));
+  const Command first = c.step(on_line(g, 0.0, 0.0));
+  const Command second = c.step(on_line(g, 0.02, 0.0));
+  ASSERT_GT(second.speed_mps, first.speed_mps);
+  // A 10 Hz localisation read by a 50 Hz loop: no time passed, the speed holds.
+  const Command again = c.step(on_line(g, 0.02, 0.0));
+  EXPECT_EQ(again.speed_mps, second.speed_mps);
+  EXPECT_EQ(c.step(on_line(g, 0.04, 0.0)).speed_mps, second.speed_mps + (second.speed_mps - first.speed_mps));
+
+  // The filter keeps its estimate for it rather than restarting from the sample.
+  MeasurementFilter f(g, 0.1);
+  Measurement a = on_line(g, 0.0, 0.0), b = on_line(g, 0.02, 0.0);
+  b.state.y_m += 0.2;
+  f.update(a);
+  const Measurement filtered = f.update(b);
+  ASSERT_LT(filtered.state.y_m, b.state.y_m - 0.1);  // the jump is mostly filtered out
+  const Measurement twice = f.update(b);
+  EXPECT_EQ(twice.state.y_m, filtered.state.y_m);
+  EXPECT_EQ(twice.state.articulation_rad, filtered.state.articulation_rad);
+  // Another sample at that time is not the same one: the filter starts from it.
+  Measurement other = b;
+  other.state.y_m += 0.1;
+  EXPECT_EQ(f.update(other).state.y_m, other.state.y_m);
+}
+
+TEST(EmbeddingContract, AnArticulationOnAnotherBranchIsTheSameAngle) {
+  const VehicleGeometry g;
+  PredictiveTrailerController a = line_controller(g), b = line_controller(g);
+  Measurement m = on_line(g, 0.0, 0.0);
+  m.state.articulation_rad = -0.05;
+  Measurement turned = m;
+  turned.state.articulation_rad = 2.0 * kPi - 0.05;  // two headings in [0, 2 pi) subtracted
+  a.reset(m), b.reset(turned);
+  for (int k = 0; k < 5; ++k) {
+    m.time_s = turned.time_s = 0.02 * k;
+    const Command ca = a.step(m), cb = b.step(turned);
+    ASSERT_EQ(cb.status, ControlStatus::kOk) << k;
+    EXPECT_NEAR(cb.steer_rad, ca.steer_rad, 1e-9) << k;
+    EXPECT_NEAR(cb.speed_mps, ca.speed_mps, 1e-12) << k;
+  }
+  // Beyond any difference of two headings it is a broken sensor, not a branch.
+  for (double broken : {7.0, -7.0, 1e6}) {
+    Measurement bad = m;
+    bad.state.articulation_rad = broken;
+    EXPECT_EQ(b.step(bad).status, ControlStatus::kArticulationUnsafe) << broken;
+  }
+  Measurement inf = m;
+  inf.state.articulation_rad = INFINITY;
+  EXPECT_EQ(b.step(inf).status, ControlStatus::kInvalidMeasurement);
+}
+
+TEST(EmbeddingContract, ASampleReadTwiceIsJudgedOnceAtTheEnd) {
+  // A noisy dock, the sensor read once per period or each sample five times
+  // in a row at five times the loop rate (a 10 Hz localisation in a 50 Hz
+  // loop): the end is judged on the same samples either way, so the same
+  // decision at the same time.
+  const VehicleGeometry g;
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  auto dock = [&](int reads, std::uint64_t seed) {
+    PredictiveParams p;
+    p.tracking.speed.cruise_mps = 1.0;
+    PredictiveTrailerController c(g, path, p);
+    KinematicPlant vehicle(g, {});
+    vehicle.reset(state_from_trailer(g, {0.0, 0.0, 0.0}, 0.0), 0.0, 0.0);
+    MeasurementSettings noise;
+    // Noise enough that one window of samples cannot always tell within
+    // from outside, so the count of samples decides when it can.
+    noise.position_noise_m = 0.05;
+    noise.seed = seed;
+    MeasurementChannel channel(noise, 0.02);
+    c.reset({0.0, vehicle.state(), 0.0, 0.0});
+    for (int k = 0; k < 10000; ++k) {
+      const Measurement m = channel.observe({k * 0.02, vehicle.state(), vehicle.speed_mps(), vehicle.steer_rad()});
+      Command cmd;
+      for (int r = 0; r < reads; ++r) cmd = c.step(m);
+      if (cmd.status != ControlStatus::kOk) return std::make_pair(k, cmd);
+      vehicle.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+    }
+    return std::make_pair(-1, Command{});
+  };
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const auto once = dock(1, seed), five = dock(5, seed);
+    ASSERT_EQ(once.second.status, ControlStatus::kFinished) << seed;
+    EXPECT_EQ(five.second.status, ControlStatus::kFinished) << seed;
+    EXPECT_EQ(five.first, once.first) << seed;
+    EXPECT_EQ(five.second.end_retries, once.second.end_retries) << seed;
+  }
+}
+
+TEST(EmbeddingContract, AClockSteppedBackAtTheDockStillFinishes) {
+  // Docking on the kinematic model until the vehicle waits at the end to be
+  // judged; from then on the clock reads 1000 s earlier (an NTP step).
+  const VehicleGeometry g;
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  const Scenario sc = docking_scenario();
+  const Path path(sc.path);
+  PredictiveTrailerController c(g, path, p);
+  KinematicPlant vehicle(g, {});
+  vehicle.reset(state_from_trailer(g, {0.0, 0.0, 0.0}, 0.0), 0.0, 0.0);
+  const double period_s = 0.02;
+  c.reset({0.0, vehicle.state(), 0.0, 0.0});
+  double shift_s = 0.0;
+  int waiting_since = -1;
+  for (int k = 0; k < 10000; ++k) {
+    const Measurement m{k * period_s - shift_s, vehicle.state(), vehicle.speed_mps(), vehicle.steer_rad()};
+    const Command cmd = c.step(m);
+    if (cmd.status == ControlStatus::kFinished) {
+      ASSERT_GE(waiting_since, 0) << "finished before the clock was stepped back";
+      // The window restarts: it fills again and is judged, within the
+      // settle time's limit of four windows.
+      EXPECT_LE((k - waiting_since) * period_s, 4.0 * TrackingParams{}.end_settle_s + 0.1);
+      return;
+    }
+    ASSERT_EQ(cmd.status, ControlStatus::kOk) << k;
+    const Pose2 axle = trailer_axle_pose(g, vehicle.state());
+    if (waiting_since < 0 && cmd.mode == DrivingMode::kStopped && std::hypot(axle.x_m + 19.0, axle.y_m + 25.0) < 0.05 &&
+        k * period_s > 20.0) {
+      waiting_since = k;
+      shift_s = 1000.0;
+    }
+    vehicle.advance({cmd.steer_rad, cmd.speed_mps}, period_s);
+  }
+  FAIL() << "never finished after the clock went back";
 }

@@ -68,6 +68,27 @@ TEST(ErrorStats, TheSteadyStateIsTheMeanOverTheLastTwentySecondsOnly) {
   EXPECT_EQ(none.steady_state, 0.0);
 }
 
+TEST(ErrorStats, TheSampleTwentySecondsBeforeTheEndCountsWhateverTheRounding) {
+  // At the 20 ms period the run ends at 2399 * 0.02 = 47.980000000000004 s,
+  // 20 s after sample 1399 (27.98 s) in exact arithmetic but not in doubles:
+  // the window is samples 1399 to 2399, 1001 of them, and the one before
+  // stays out.
+  std::vector<double> t, e;
+  for (int k = 0; k <= 2399; ++k) {
+    t.push_back(k * 0.02);
+    e.push_back(k == 1399 ? 1.0 : (k == 1398 ? 50.0 : 0.0));
+  }
+  ASSERT_GT(t.back() - 20.0, t[1399]);  // the rounding this test is about
+  EXPECT_NEAR(error_stats(t, e).steady_state, 1.0 / 1001.0, 1e-15);
+  // At a period whose times here carry no such rounding, the same window.
+  t.clear(), e.clear();
+  for (int k = 0; k <= 1500; ++k) {
+    t.push_back(k * 0.1);
+    e.push_back(k == 1300 ? 1.0 : (k == 1299 ? 50.0 : 0.0));
+  }
+  EXPECT_NEAR(error_stats(t, e).steady_state, 1.0 / 201.0, 1e-15);
+}
+
 TEST(Percentiles, MedianAndNearestRankP99) {
   std::vector<double> v;
   for (int i = 100; i >= 1; --i) v.push_back(i);  // unsorted on purpose
@@ -105,7 +126,9 @@ TEST(RunSummary, EveryFigureIsTheTracesOwn) {
     head_sq += r.heading_error_rad * r.heading_error_rad;
     lat_max = std::max(lat_max, std::abs(r.lateral_error_m));
     head_max = std::max(head_max, std::abs(r.heading_error_rad));
-    if (r.t_s >= end_s - 20.0) {
+    // The last 20 s at the 20 ms period: the last 1001 samples, counted
+    // by index so that no rounding of the times enters the reference.
+    if (&r - run.trace.data() >= static_cast<std::ptrdiff_t>(run.trace.size()) - 1001) {
       lat_tail += std::abs(r.lateral_error_m), head_tail += std::abs(r.heading_error_rad);
       ++tail_n;
     }
@@ -129,9 +152,7 @@ TEST(RunSummary, EveryFigureIsTheTracesOwn) {
   EXPECT_NEAR(s.lateral_error.steady_state, lat_tail / tail_n, 1e-12);
   EXPECT_NEAR(s.heading_error.steady_state, head_tail / tail_n, 1e-12);
   EXPECT_DOUBLE_EQ(s.sim_time_s, end_s);
-  // 20 s at the 20 ms period (both ends included, but for the rounding of
-  // the window's start): the run is longer than the window.
-  EXPECT_GE(tail_n, 1000);
-  EXPECT_LE(tail_n, 1001);
+  // The run is longer than the window.
+  EXPECT_EQ(tail_n, 1001);
   EXPECT_LT(tail_n, static_cast<int>(run.trace.size()));
 }

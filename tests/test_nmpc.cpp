@@ -242,6 +242,13 @@ TEST(NmpcClosedLoop, ForwardLineWithOneMetreOffsetConverges) {
   EXPECT_LT(steady_lateral_error(r.run, sc.speed_mps, 10.0), 0.005);
   EXPECT_LT(r.run.summary.lateral_error.final_abs, 0.005);
   EXPECT_EQ(r.stats.failures, 0);
+  ASSERT_TRUE(r.run.summary.solver.has_value());
+  EXPECT_EQ(r.run.summary.solver->failures, 0);
+  EXPECT_EQ(r.run.summary.solver->solves, r.stats.solves);
+  // One solve per moving step: all but the stops at the start and the end.
+  EXPECT_LE(r.run.summary.solver->solves, static_cast<long>(r.run.trace.size()));
+  EXPECT_GT(r.run.summary.solver->solves, static_cast<long>(0.9 * static_cast<double>(r.run.trace.size())));
+  EXPECT_EQ(r.run.summary.solver->cold_starts, 1);  // one segment, one gear: the first solve only
 }
 
 TEST(NmpcClosedLoop, ReverseLineWithHalfMetreOffsetConvergesWithoutJackknife) {
@@ -314,6 +321,13 @@ TEST(NmpcClosedLoop, SolverFailureFallsBackAndKeepsGoing) {
   const LoopResult r = run_nmpc(sc, p);
   EXPECT_GT(r.stats.failures, 0);
   EXPECT_EQ(r.stats.solves, static_cast<long>(r.run.trace.size()));
+  // The run's summary reports the solver as its stats counted it.
+  ASSERT_TRUE(r.run.summary.solver.has_value());
+  EXPECT_EQ(r.run.summary.solver->solves, r.stats.solves);
+  EXPECT_EQ(r.run.summary.solver->failures, r.stats.failures);
+  EXPECT_EQ(r.run.summary.solver->not_converged, r.stats.not_converged);
+  EXPECT_EQ(r.run.summary.solver->cold_starts, r.stats.cold_starts);
+  EXPECT_EQ(r.run.summary.solver->iterations, r.stats.iterations);
   for (const TraceRow& row : r.run.trace) {
     ASSERT_TRUE(std::isfinite(row.steer_command_rad));
     ASSERT_TRUE(std::isfinite(row.speed_command_mps));

@@ -14,6 +14,7 @@
 
 #include "hitchpilot/control/nmpc_controller.hpp"
 #include "hitchpilot/io/run_output.hpp"
+#include "hitchpilot/io/run_reader.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 
@@ -785,6 +786,30 @@ TEST(ScenarioIo, SummaryJsonHasTheSpecFields) {
   EXPECT_DOUBLE_EQ(j["lateral_error"]["final"].get<double>(), 0.003);
   EXPECT_DOUBLE_EQ(j["step_time_us"]["p99"].get<double>(), 9.0);
   EXPECT_EQ(j["end_reason"], "reached_end");
+}
+
+TEST(ScenarioIo, SolverCountsGoThroughSummaryJsonAndBack) {
+  hitchpilot::RunSummary s = small_result().summary;
+  EXPECT_FALSE(json::parse(hitchpilot::io::summary_json(s)).contains("solver"));  // none without a solver
+  EXPECT_FALSE(hitchpilot::io::parse_summary_json(hitchpilot::io::summary_json(s), "summary.json").solver);
+  s.solver = hitchpilot::SolverCounts{120, 2, 3, 1, 250};
+  const std::string text = hitchpilot::io::summary_json(s);
+  const hitchpilot::RunSummary back = hitchpilot::io::parse_summary_json(text, "summary.json");
+  ASSERT_TRUE(back.solver.has_value());
+  EXPECT_EQ(back.solver->solves, 120);
+  EXPECT_EQ(back.solver->failures, 2);
+  EXPECT_EQ(back.solver->not_converged, 3);
+  EXPECT_EQ(back.solver->cold_starts, 1);
+  EXPECT_EQ(back.solver->iterations, 250);
+  EXPECT_NE(hitchpilot::io::human_summary(s).find("120 solves, 2 failed"), std::string::npos);
+  json bad = json::parse(text);
+  bad["solver"]["failures"] = -1;
+  try {
+    (void)hitchpilot::io::parse_summary_json(bad.dump(), "runs/a/summary.json");
+    ADD_FAILURE() << "a negative count was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("runs/a/summary.json: solver.failures"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ScenarioIo, HumanSummaryStatesTheResult) {

@@ -144,8 +144,9 @@ void add_compare_command(CLI::App& app, Action& action) {
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   cmd->footer(std::string("Writes DIR/comparison.csv (one row per scenario and controller: outcome, lateral and\n"
                           "heading error rms/max/steady/final, corrections, rms steering rate, controller call\n"
-                          "time median/p99 in us) and DIR/comparison.md (the same as one Markdown table per\n"
-                          "scenario), and prints the Markdown. Runs are sequential so call times are not\n"
+                          "time median/p99 in us, and for a controller with a solver (nmpc) its solves, failed\n"
+                          "solves and solves stopped at the iteration limit) and DIR/comparison.md (the same as\n"
+                          "one Markdown table per scenario, the solver's counts under it), and prints the Markdown. Runs are sequential so call times are not\n"
                           "disturbed by each other. Progress is shown on a terminal.\n") +
               kUnitsText + kExitCodesText +
               "\nExample:\n  hitchpilot compare scenarios/*.json --controllers lombard2026,pure-pursuit-trailer "

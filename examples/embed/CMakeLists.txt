@@ -8,3 +8,5 @@ endif()
 add_executable(embed_controller embed_controller.cpp)
 target_link_libraries(embed_controller PRIVATE hitchpilot::hitchpilot)
 target_compile_features(embed_controller PRIVATE cxx_std_20)
+# Every ControlStatus handled: a status added to the library fails this build.
+target_compile_options(embed_controller PRIVATE -Wall -Werror=switch)

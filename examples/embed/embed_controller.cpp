@@ -8,9 +8,11 @@
 // Units: metres, radians, seconds; world frame x east, y north, angles
 // counter-clockwise from +x. The speed is signed: < 0 when reversing.
 
+#include <cmath>
 #include <cstdio>
 
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
+#include "hitchpilot/path/feasibility.hpp"
 #include "hitchpilot/plant/plant.hpp"
 
 using namespace hitchpilot;
@@ -30,8 +32,15 @@ int main() {
 
   // 2. The path of the trailer axle: reverse 12 m, turn 90 deg, reverse into the dock.
   //    Knots: x, y, trailer heading, curvature. Building it validates the knots.
+  const double dock_x_m = -19.0, dock_y_m = -25.0;
   const Path path({{Direction::kBackward,
-                    {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, 0.5 * kPi, 0}, {-19, -25, 0.5 * kPi, 0}}}});
+                    {{0, 0, 0, 0}, {-12, 0, 0, 0}, {-19, -7, 0.5 * kPi, 0}, {dock_x_m, dock_y_m, 0.5 * kPi, 0}}}});
+  //    The controller follows any path it is given; whether this vehicle can
+  //    hold it (curvature, the articulation at a cusp) is checked here.
+  if (const FeasibilityReport report = check_feasibility(path, geometry); report.has_errors()) {
+    std::fprintf(stderr, "path refused: %s\n", report.first_error()->message.c_str());
+    return 2;
+  }
 
   // 3. The controller. Everything not set is derived from the geometry.
   PredictiveParams params;
@@ -54,7 +63,14 @@ int main() {
       case ControlStatus::kOk:
         break;
       case ControlStatus::kFinished: {
+        // Stopped at the end and judged; with the retries spent it may still
+        // be outside end_tolerance, so the stack measures the pose itself.
         const Pose2 axle = trailer_axle_pose(geometry, m.state);
+        const double miss_m = std::hypot(axle.x_m - dock_x_m, axle.y_m - dock_y_m);
+        if (miss_m > params.tracking.end_tolerance_m) {
+          std::fprintf(stderr, "stopped %.3f m from the dock: beyond the tolerance\n", miss_m);
+          return 1;
+        }
         std::printf("docked after %.1f s: trailer axle at (%.3f, %.3f), heading %.4f rad\n", m.time_s, axle.x_m,
                     axle.y_m, axle.heading_rad);
         return 0;
@@ -62,8 +78,12 @@ int main() {
       case ControlStatus::kInvalidMeasurement:
       case ControlStatus::kLostPath:
       case ControlStatus::kArticulationUnsafe:
-        // The command is already a safe stop (speed 0, steering held): apply
-        // it, then hand over to the operator.
+      case ControlStatus::kNumericalFailure:
+      case ControlStatus::kNotReset:
+        // The command is already a safe stop (speed 0, steering held). It does
+        // not last: the next valid measurement would drive on, so the stack
+        // applies it and holds the vehicle for the operator.
+        vehicle.advance({cmd.steer_rad, cmd.speed_mps}, period_s);
         std::fprintf(stderr, "controller stopped the vehicle: %s\n", to_string(cmd.status));
         return 1;
     }

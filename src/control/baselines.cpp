@@ -88,14 +88,20 @@ class TractorLaw final : public TrackingController {
 
 // The trailer-extended laws: outer law on the trailer's control point gives
 // phi_ref, the inner hitch-angle loop gives the steering.
+constexpr double kLookaheadPerTrailerWheelbase = 1.0;
+constexpr double kHitchGainTimesWheelbase = 3.0;  // the inner loop's gain, 1/m, times L1
+
 class TrailerCascade final : public TrackingController {
  public:
   enum class Kind { kPurePursuit, kStanley };
   TrailerCascade(Kind kind, const VehicleGeometry& g, const Path& path, const BaselineParams& p)
       : TrackingController(g, path, p.tracking), kind_(kind), p_(p),
-        lookahead_m_(p.lookahead_m ? *p.lookahead_m
-                                   : std::max(0.8 * g.trailer_wheelbase_m, 2.0 * g.tractor_wheelbase_m)),
-        hitch_gain_(p.hitch_gain_per_m ? *p.hitch_gain_per_m : 1.0 / g.tractor_wheelbase_m),
+        // The defaults come from a gain sweep on the committed random sweep
+        // (kinematic-1000: fewest jackknifes, then most runs to the end, then
+        // most within 5 cm), one geometry-scaled setting for every rig:
+        // docs/peer-tuning.md, scripts/peer_tuning.sh.
+        lookahead_m_(p.lookahead_m ? *p.lookahead_m : kLookaheadPerTrailerWheelbase * g.trailer_wheelbase_m),
+        hitch_gain_(p.hitch_gain_per_m ? *p.hitch_gain_per_m : kHitchGainTimesWheelbase / g.tractor_wheelbase_m),
         phi_limit_(p.max_reference_articulation_rad ? *p.max_reference_articulation_rad
                                                     : default_reference_limit(g)) {}
   std::string_view name() const override {

@@ -7,8 +7,15 @@
 
 namespace hitchpilot {
 
+bool same_sample(const Measurement& a, const Measurement& b) {
+  // The pose and its time: speed and steering may come from faster sensors.
+  return a.time_s == b.time_s && a.state.x_m == b.state.x_m && a.state.y_m == b.state.y_m &&
+         a.state.heading_rad == b.state.heading_rad && a.state.articulation_rad == b.state.articulation_rad;
+}
+
 void MeasurementFilter::reset(const Measurement& m) {
   started_ = true;
+  last_ = m;
   last_time_s_ = m.time_s;
   last_speed_mps_ = m.speed_mps;
   last_steer_rad_ = m.steer_rad;
@@ -17,6 +24,14 @@ void MeasurementFilter::reset(const Measurement& m) {
 
 Measurement MeasurementFilter::update(const Measurement& m) {
   const double dt = m.time_s - last_time_s_;
+  // The same sample read twice (a slower sensor than the loop): the estimate
+  // stands, rather than being thrown away for it. Another sample with the
+  // same time restarts from it, as a step back in time does.
+  if (gain_ < 1.0 && started_ && dt == 0.0 && same_sample(m, last_)) {
+    Measurement out = m;
+    out.state = estimate_;
+    return out;
+  }
   if (gain_ >= 1.0 || !started_ || !(dt > 0.0) || dt > 0.5) {
     reset(m);
     return m;
@@ -36,6 +51,7 @@ Measurement MeasurementFilter::update(const Measurement& m) {
   last_time_s_ = m.time_s;
   last_speed_mps_ = m.speed_mps;
   last_steer_rad_ = m.steer_rad;
+  last_ = m;
   Measurement out = m;
   out.state = estimate_;
   return out;

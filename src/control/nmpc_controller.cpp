@@ -234,9 +234,9 @@ NmpcController::NmpcController(const VehicleGeometry& g, const Path& path, const
   plan_w_.assign(n, 0.0), plan_zl_.assign(n, 0.0), plan_zu_.assign(n, 0.0), plan_lambda_.assign(m, 0.0);
   guess_w_ = plan_w_, guess_zl_ = plan_zl_, guess_zu_ = plan_zu_, guess_lambda_ = plan_lambda_;
   residual_.assign(m, 0.0);
-  stats_.solve_time_us.reserve(1 << 14);
-  stats_.solve_cpu_us.reserve(1 << 14);
-  stats_.solve_iterations.reserve(1 << 14);
+  stats_.solve_time_us.reserve(NmpcStats::kMaxTimedSolves);
+  stats_.solve_cpu_us.reserve(NmpcStats::kMaxTimedSolves);
+  stats_.solve_iterations.reserve(NmpcStats::kMaxTimedSolves);
   period_s_ = p_.control_period_s;
 
   const NmpcSolverOptions& s = p_.solver;
@@ -532,11 +532,11 @@ TrackingController::SteeringDecision NmpcController::steer(const Measurement& m,
   d.articulation_target_rad = std::isfinite(phi) ? phi : 0.0;
   const auto t1 = std::chrono::steady_clock::now();
   const std::clock_t c1 = std::clock();
-  try {  // reserved for 2^14 calls; beyond that the vectors grow
+  // Within the capacity reserved at construction: no allocation here.
+  if (stats_.solve_time_us.size() < NmpcStats::kMaxTimedSolves) {
     stats_.solve_time_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     stats_.solve_cpu_us.push_back(1e6 * static_cast<double>(c1 - c0) / CLOCKS_PER_SEC);
     stats_.solve_iterations.push_back(stats_.last_iterations);
-  } catch (...) {
   }
   return d;
 }

@@ -27,6 +27,7 @@ const char* to_string(ControlStatus s) {
     case ControlStatus::kLostPath: return "lost-path";
     case ControlStatus::kArticulationUnsafe: return "articulation-unsafe";
     case ControlStatus::kNumericalFailure: return "numerical-failure";
+    case ControlStatus::kNotReset: return "not-reset";
   }
   return "invalid-measurement";
 }
@@ -66,6 +67,14 @@ double retry_pull_away_m(const VehicleGeometry& g, const TrackingParams& p, doub
 namespace {
 
 constexpr std::size_t kNoSegment = static_cast<std::size_t>(-1);
+
+// An articulation computed as the difference of two headings in [0, 2 pi)
+// comes in (-2 pi, 2 pi): 2 pi - 0.05 is -0.05, the same angle, not a folded
+// rig. Anything beyond that (7 rad, 1e6, infinite) is no such difference but
+// a broken sensor, and stays as it is for the checks to refuse.
+double same_branch(double articulation_rad) {
+  return std::abs(articulation_rad) < 2.0 * kPi ? wrap_angle(articulation_rad) : articulation_rad;
+}
 // The end is judged at this many standard errors of the settle window's
 // mean (for Gaussian noise on one axis, a 0.13 % chance of accepting a stop
 // just outside; about that for the distance).
@@ -125,7 +134,10 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
     sent_.resize(static_cast<std::size_t>(std::ceil(params.latency_compensation_s / kMinLatencyPeriodS)) + 2);
 }
 
-void TrackingController::reset(const Measurement& m) {
+void TrackingController::reset(const Measurement& measured) {
+  // On the articulation's own branch, as step() takes it.
+  Measurement m = measured;
+  m.state.articulation_rad = same_branch(m.state.articulation_rad);
   const Pose2 cp = control_point(m.state);
   progress_.reset(cp.position(), cp.heading_rad);
   filter_.clear();
@@ -136,7 +148,17 @@ void TrackingController::reset(const Measurement& m) {
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
-  last_speed_command_mps_ = 0.0;
+  was_reset_ = true;
+  stepped_ = false;
+  // Engaged on a moving vehicle (a hand-over from a driver), the speed ramp
+  // starts from the speed it has, not from a stop it would brake toward; a
+  // standing one (within the band a dithering wheel-speed signal stays in)
+  // starts from 0.
+  const double moving_mps = std::max(kSettleExitSpeedMps, params_.stopped_speed_mps);
+  last_speed_command_mps_ = std::isfinite(m.speed_mps) && std::abs(m.speed_mps) > moving_mps &&
+                                    std::abs(m.speed_mps) <= kMaxPlausibleSpeedMps
+                                ? m.speed_mps
+                                : 0.0;
   // Before the first command: the steering and the speed it starts with.
   sent_first_ = sent_count_ = 0;
   if (!sent_.empty()) {
@@ -228,7 +250,11 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   return c;
 }
 
-Command TrackingController::decide(const Measurement& raw) noexcept {
+Command TrackingController::decide(const Measurement& measured) noexcept {
+  // Before reset() there is no progress along the path to follow.
+  if (!was_reset_) return safe_stop(ControlStatus::kNotReset, measured);
+  Measurement raw = measured;
+  raw.state.articulation_rad = same_branch(raw.state.articulation_rad);
   {
     const VehicleState& s = raw.state;
     if (!all_finite(raw.time_s, s.x_m, s.y_m, s.heading_rad, s.articulation_rad, raw.speed_mps, raw.steer_rad))
@@ -264,7 +290,9 @@ Command TrackingController::decide(const Measurement& raw) noexcept {
   if (!standing) settling_ = false;
   if (standing && !reapproaching_ && (settling_ || remaining <= params_.speed.stop_tolerance_m)) {
     if (on_final_leg()) {
-      if (!settling_) {
+      // A clock that went back (a time step-back, a replayed log) restarts
+      // the window: its elapsed time would otherwise stay negative.
+      if (!settling_ || m.time_s < settle_start_s_) {
         settling_ = true;
         settle_start_s_ = m.time_s;
         settle_sum_m_ = 0.0;
@@ -273,14 +301,19 @@ Command TrackingController::decide(const Measurement& raw) noexcept {
       }
       // Judged on the raw measurements: the filter's samples are correlated,
       // so their spread would understate the sensor's noise.
-      const Pose2 raw_cp = control_point(raw.state);
-      const Projection raw_p = progress_.segment().project_near(raw_cp.position(), raw_cp.heading_rad, p.cursor);
-      const double raw_remaining = remaining + (p.s_m - raw_p.s_m);
-      settle_sum_m_ += raw_remaining;
-      settle_lateral_sum_m_ += raw_p.lateral_error_m;
-      settle_sq_sum_m2_ += raw_remaining * raw_remaining;
-      settle_lateral_sq_sum_m2_ += raw_p.lateral_error_m * raw_p.lateral_error_m;
-      ++settle_count_;
+      // A sample read twice is one sample: counted again, it would shrink
+      // the window's spread below the sensor's.
+      if (settle_count_ == 0 || !same_sample(raw, last_settle_sample_)) {
+        const Pose2 raw_cp = control_point(raw.state);
+        const Projection raw_p = progress_.segment().project_near(raw_cp.position(), raw_cp.heading_rad, p.cursor);
+        const double raw_remaining = remaining + (p.s_m - raw_p.s_m);
+        settle_sum_m_ += raw_remaining;
+        settle_lateral_sum_m_ += raw_p.lateral_error_m;
+        settle_sq_sum_m2_ += raw_remaining * raw_remaining;
+        settle_lateral_sq_sum_m2_ += raw_p.lateral_error_m * raw_p.lateral_error_m;
+        ++settle_count_;
+        last_settle_sample_ = raw;
+      }
       const double elapsed_s = m.time_s - settle_start_s_ + 1e-9;
       auto hold_still = [&] {
         Command hold = safe_stop(ControlStatus::kOk, m);
@@ -342,8 +375,15 @@ Command TrackingController::decide(const Measurement& raw) noexcept {
   // 20 ms period). Ramping from the command, not the measurement, keeps an
   // overspeed the plant did not ask for (a loaded trailer pushing the tractor)
   // out of the command: the speed loop below brakes it instead of following it.
-  const double dt = m.time_s > last_time_s_ ? std::min(m.time_s - last_time_s_, 0.1) : 0.02;
+  // The same sample again (a 10 Hz localisation read by a 50 Hz loop): no
+  // time has passed, so the command does not move. A time that went back,
+  // or another sample at the same time, counts as one period, as the first
+  // call does.
+  const double dt = m.time_s > last_time_s_ ? std::min(m.time_s - last_time_s_, 0.1)
+                                            : (stepped_ && same_sample(raw, last_stepped_) ? 0.0 : 0.02);
   last_time_s_ = m.time_s;
+  last_stepped_ = raw;
+  stepped_ = true;
 
   if (reapproaching_) {
     // A few centimetres against the segment's gear at creep speed, steering

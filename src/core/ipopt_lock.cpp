@@ -1,10 +1,10 @@
-#include "ipopt_lock.hpp"
+#include "hitchpilot/core/ipopt_lock.hpp"
 
-namespace hitchpilot::detail {
+namespace hitchpilot {
 
 std::mutex& ipopt_mutex() {
   static std::mutex m;
   return m;
 }
 
-}  // namespace hitchpilot::detail
+}  // namespace hitchpilot

@@ -174,6 +174,12 @@ std::string summary_json(const RunSummary& s) {
   j["end_reason"] = s.end_reason;
   j["end_distance"] = s.end_distance_m;
   j["end_retries"] = s.end_retries;
+  if (s.solver)
+    j["solver"] = {{"solves", s.solver->solves},
+                   {"failures", s.solver->failures},
+                   {"not_converged", s.solver->not_converged},
+                   {"cold_starts", s.solver->cold_starts},
+                   {"iterations", s.solver->iterations}};
   // Replace invalid UTF-8 in the scenario name rather than failing the run.
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
@@ -205,6 +211,9 @@ std::string human_summary(const RunSummary& s) {
   errors("lateral error: ", s.lateral_error, 1e3, "mm");
   errors("heading error: ", s.heading_error, 1e3, "mrad");
   add("step time:      median %.1f us, p99 %.1f us\n", s.step_time_us.median, s.step_time_us.p99);
+  if (s.solver)
+    add("solver:         %ld solves, %ld failed, %ld at the iteration limit, %ld cold starts\n", s.solver->solves,
+        s.solver->failures, s.solver->not_converged, s.solver->cold_starts);
   return out;
 }
 

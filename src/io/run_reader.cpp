@@ -156,6 +156,17 @@ RunSummary parse_summary_json(const std::string& text, const std::string& source
       throw RunReadError(source + ": end_retries: must be a whole number >= 0");
     s.end_retries = static_cast<int>(retries);
   }
+  if (const auto it = j.find("solver"); it != j.end()) {
+    if (!it->is_object()) throw RunReadError(source + ": solver: must be an object");
+    auto count = [&](const char* key) {
+      const double v = number_field(*it, key, "solver", source);
+      if (v < 0 || v != std::floor(v) || v > 1e15)
+        throw RunReadError(source + ": solver." + key + ": must be a whole number >= 0");
+      return static_cast<long>(v);
+    };
+    s.solver = SolverCounts{count("solves"), count("failures"), count("not_converged"), count("cold_starts"),
+                            count("iterations")};
+  }
   return s;
 }
 

@@ -10,7 +10,11 @@ ErrorStats error_stats(const std::vector<double>& t, const std::vector<double>& 
   if (e.empty()) return s;
   double sq = 0.0, tail = 0.0;
   std::size_t tail_n = 0;
-  const double from = t.back() - window_s;
+  // Sample times carry the rounding of their period (2399 * 0.02 s is
+  // 47.980000000000004), which would decide alone whether the sample exactly
+  // window_s before the end is in "the last 20 s": it always is. The slack is
+  // far below any control period the scenario format allows (0.1 ms).
+  const double from = t.back() - window_s - 1e-9 * std::max(1.0, std::abs(t.back()));
   for (std::size_t i = 0; i < e.size(); ++i) {
     const double a = std::abs(e[i]);
     sq += e[i] * e[i];

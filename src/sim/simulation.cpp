@@ -178,6 +178,10 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   sum.lateral_error = error_stats(ts, lat);
   sum.heading_error = error_stats(ts, head);
   sum.step_time_us = percentiles(std::move(step_us));
+  if (const auto* nmpc = dynamic_cast<const NmpcController*>(&controller)) {
+    const NmpcStats& st = nmpc->stats();
+    sum.solver = SolverCounts{st.solves, st.failures, st.not_converged, st.cold_starts, st.iterations};
+  }
   return out;
 }
 

@@ -81,7 +81,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, const std::vector<std::si
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
   std::size_t done = 0;
-  // Every IPOPT call of the library holds one lock (src/core/ipopt_lock.hpp);
+  // Every IPOPT call of the library holds one lock (hitchpilot/core/ipopt_lock.hpp);
   // nmpc runs, which are IPOPT calls all through, take turns as whole runs so
   // that their solve times are not spread by waits, while the other
   // controllers keep every thread busy.

@@ -28,14 +28,15 @@ namespace hitchpilot {
 struct BaselineParams {
   TrackingParams tracking;
   /// Pure-pursuit look-ahead distance. Empty: 2 L1 for the tractor laws,
-  /// max(0.8 L2, 2 L1) for the trailer laws.
+  /// L2 for the trailer laws (docs/peer-tuning.md).
   std::optional<double> lookahead_m;
   /// Stanley gain k in delta = -th_e - atan(k e / (|v| + v_soft)), 1/s.
   double stanley_gain_per_s = 0.5;
   double stanley_soft_speed_mps = 0.3;
   /// Stanley gain of stanley-trailer, 1/s. Empty: |v| / (2 L2) (damping 0.7).
   std::optional<double> stanley_trailer_gain_per_s;
-  /// Inner hitch-angle loop gain, per metre of travel. Empty: 1 / L1.
+  /// Inner hitch-angle loop gain, per metre of travel. Empty: 3 / L1
+  /// (docs/peer-tuning.md).
   std::optional<double> hitch_gain_per_m;
   /// Limit on the reference articulation. Empty: as the paper's method derives it.
   std::optional<double> max_reference_articulation_rad;

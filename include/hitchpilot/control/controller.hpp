@@ -8,10 +8,23 @@
 
 namespace hitchpilot {
 
-/// What the controller is told at each control period.
+/// What the controller is told at each control period. Units: metres,
+/// radians, seconds; world frame, angles counter-clockwise from +x.
 struct Measurement {
+  /// When the pose was measured, on a clock that does not go back while
+  /// driving. The same time and pose again is one sample read twice: the
+  /// speed command, the filter's estimate and the end's judgement take it
+  /// once. A stack whose pose comes slower than its loop either repeats it
+  /// so, or stamps each call with the loop's time and states the pose's age
+  /// as `latency_compensation`. Another pose at the same time restarts the
+  /// filter from it. A time that goes back restarts the filter and the
+  /// latency's commands, and the wait at the end if it goes back before the
+  /// wait began. Either counts as one 20 ms period for the speed command.
   double time_s = 0.0;
-  VehicleState state;       ///< Tractor rear-axle pose and articulation.
+  /// Tractor rear-axle pose and articulation (tractor heading minus trailer
+  /// heading; within (-2 pi, 2 pi) on any branch, so 2 pi - 0.05 is taken as
+  /// -0.05; beyond that it is a broken sensor and gives kArticulationUnsafe).
+  VehicleState state;
   double speed_mps = 0.0;   ///< Signed speed of the tractor rear axle (< 0 reversing).
   double steer_rad = 0.0;   ///< Measured road-wheel angle.
 };
@@ -20,14 +33,23 @@ enum class DrivingMode { kForward, kBackward, kCorrection, kStopped };
 const char* to_string(DrivingMode m);
 
 /// Why a command is what it is. Anything but kOk and kFinished is a safe stop:
-/// speed 0 and the steering held.
+/// speed 0 and the steering held. Only kFinished lasts (until reset()): after
+/// any other safe stop, the next valid measurement drives on, its speed
+/// command ramping up again from 0. A stack that wants a stop to hold until
+/// an operator clears it keeps that state itself.
 enum class ControlStatus {
   kOk,
-  kFinished,             ///< The end of the path is reached and the vehicle stopped.
+  /// The vehicle stopped at the end of the path and the end was judged: within
+  /// end_tolerance, or missed with no retry left (TrackingParams::end_retries;
+  /// the peers retry none by default). The command does not tell which: an
+  /// embedder that must know measures the control point against the path's
+  /// last knot (as the simulator's `reached_end` does).
+  kFinished,
   kInvalidMeasurement,   ///< A non-finite value in the measurement.
   kLostPath,             ///< The control point is too far from the path.
   kArticulationUnsafe,   ///< |articulation| beyond the safe range.
   kNumericalFailure,     ///< The law produced a non-finite value (a defect; reported, never passed on).
+  kNotReset,             ///< step() before reset(): no progress along the path to follow yet.
 };
 const char* to_string(ControlStatus s);
 
@@ -43,13 +65,20 @@ struct Command {
 };
 
 /// A path-tracking controller bound to one vehicle and one path.
-/// step() is deterministic, allocation-free, never throws and never returns
-/// a non-finite value.
+/// step() is deterministic, never throws and never returns a non-finite
+/// value; for lombard2026 and the four geometric peers it is also
+/// allocation-free. The NMPC peer is not: each step is an IPOPT solve, which
+/// allocates, and solves are serialised process-wide (docs/nmpc.md).
+/// Call reset() before the first step() (before it, step() returns a safe
+/// stop, ControlStatus::kNotReset).
 class Controller {
  public:
   virtual ~Controller() = default;
   virtual std::string_view name() const = 0;
-  /// Forget all progress and start again from this measurement. Not part of
+  /// Forget all progress and start again from this measurement (its
+  /// articulation taken on its branch as step() takes it). The speed command
+  /// starts from the measured speed when the vehicle moves faster than
+  /// 1 cm/s (a hand-over from a driver), else from 0. Not part of
   /// the control step: it may allocate and plan (lombard2026 plans its join
   /// from an off-path start, tens to hundreds of ms; PredictiveParams::plan_from_start).
   virtual void reset(const Measurement& m) = 0;

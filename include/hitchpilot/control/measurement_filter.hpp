@@ -21,8 +21,10 @@ class MeasurementFilter {
   /// Forgets the estimate: the next update() starts from its measurement.
   void clear() { started_ = false; }
   /// The filtered measurement for m (speed and steering are passed through).
-  /// A first call, a step back in time or a gap over 0.5 s restarts from m.
-  /// m must be finite.
+  /// A first call, a step back in time, a gap over 0.5 s or another sample
+  /// at the previous call's time restarts from m; the previous call's
+  /// measurement again returns the estimate unchanged (the same sample read
+  /// twice). m must be finite.
   Measurement update(const Measurement& m);
 
  private:
@@ -32,6 +34,10 @@ class MeasurementFilter {
   double last_time_s_ = 0.0;
   double last_speed_mps_ = 0.0, last_steer_rad_ = 0.0;
   VehicleState estimate_;
+  Measurement last_;  ///< the last measurement taken, to tell a sample read twice
 };
+
+/// The same time and pose (position, heading, articulation): the same sample.
+bool same_sample(const Measurement& a, const Measurement& b);
 
 }  // namespace hitchpilot

@@ -115,6 +115,9 @@ struct NmpcStats {
   /// problem, IPOPT, reading the result), the process CPU time over the same
   /// span (std::clock; less sensitive to other load on the machine), both in
   /// microseconds, and IPOPT's iteration count. Measured only, never fed back.
+  /// The first kMaxTimedSolves calls only (about 5.5 min at 50 Hz), so that a
+  /// controller left running does not grow them; the counters above count all.
+  static constexpr std::size_t kMaxTimedSolves = std::size_t{1} << 14;
   std::vector<double> solve_time_us;
   std::vector<double> solve_cpu_us;
   std::vector<int> solve_iterations;

@@ -175,6 +175,9 @@ class TrackingController : public Controller {
   double pull_away_m_ = 0.0;       ///< length of the pull-away leg
   int retries_ = 0;                ///< retries started since reset
   bool finished_ = false;
+  bool was_reset_ = false;      ///< reset() has run: step() has a progress to follow
+  bool stepped_ = false;        ///< a command was ramped since reset (last_time_s_ is a step's)
+  Measurement last_stepped_;    ///< the raw measurement of that step
   bool reapproaching_ = false;  ///< creeping back to the end after overshooting it
   bool settling_ = false;       ///< standing at the end, averaging the remaining distance
   double settle_start_s_ = 0.0, settle_sum_m_ = 0.0;
@@ -182,6 +185,7 @@ class TrackingController : public Controller {
   // window's samples (the sensor's noise).
   double settle_lateral_sum_m_ = 0.0, settle_sq_sum_m2_ = 0.0, settle_lateral_sq_sum_m2_ = 0.0;
   int settle_count_ = 0;
+  Measurement last_settle_sample_;  ///< the window's last raw sample, not to count one twice
   double last_gear_ = 1.0;
   double last_steer_rad_ = 0.0;
   double last_time_s_ = 0.0;

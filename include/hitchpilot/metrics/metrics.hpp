@@ -9,7 +9,10 @@ struct ErrorStats {
   double rms = 0.0;
   double max_abs = 0.0;
   double final_abs = 0.0;
-  double steady_state = 0.0;  ///< Mean |error| over the last `window_s` seconds (all of a shorter run).
+  /// Mean |error| over the samples at or after t.back() - window_s, the one
+  /// exactly window_s before the end included despite rounding (all of a
+  /// shorter run).
+  double steady_state = 0.0;
 };
 
 /// Statistics of samples (t[i], e[i]), t increasing. Empty input gives zeros.

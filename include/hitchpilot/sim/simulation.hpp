@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,16 @@ struct TraceRow {
 /// point. How close it came is lateral_error.final (and the trace).
 inline constexpr double kReachedEndToleranceM = 0.5;
 
+/// What a controller that solves an optimisation at each step reports of its
+/// solver over a run (the NMPC's NmpcStats counters).
+struct SolverCounts {
+  long solves = 0;         ///< IPOPT calls.
+  long failures = 0;       ///< Solves whose result was not used (the previous plan or a hold instead).
+  long not_converged = 0;  ///< Stopped at the iteration limit, feasible, used.
+  long cold_starts = 0;    ///< Started from a simulated guess rather than the shifted plan.
+  long iterations = 0;     ///< Sum of IPOPT iterations.
+};
+
 struct RunSummary {
   std::string scenario, controller, plant;
   bool reached_end = false;
@@ -51,6 +62,8 @@ struct RunSummary {
   /// Distance from the control point to the path's end point (the last knot
   /// of the last segment) when the run ended, whatever the reason, in m.
   double end_distance_m = 0.0;
+  /// The solver's counts, for a controller that has one (nmpc); empty otherwise.
+  std::optional<SolverCounts> solver;
 };
 
 struct RunResult {
