@@ -16,14 +16,11 @@ bool same_sample(const Measurement& a, const Measurement& b) {
 void MeasurementFilter::reset(const Measurement& m) {
   started_ = true;
   last_ = m;
-  last_time_s_ = m.time_s;
-  last_speed_mps_ = m.speed_mps;
-  last_steer_rad_ = m.steer_rad;
   estimate_ = m.state;
 }
 
 Measurement MeasurementFilter::update(const Measurement& m) {
-  const double dt = m.time_s - last_time_s_;
+  const double dt = m.time_s - last_.time_s;
   // The same sample read twice (a slower sensor than the loop): the estimate
   // stands, rather than being thrown away for it. Another sample with the
   // same time restarts from it, as a step back in time does.
@@ -38,8 +35,8 @@ Measurement MeasurementFilter::update(const Measurement& m) {
   }
   // Predict over the period with what the vehicle did during it: the speed
   // and steering measured at its start.
-  const double kappa = std::tan(last_steer_rad_) / g_.tractor_wheelbase_m;
-  const VehicleState predicted = euler_step(g_, estimate_, last_speed_mps_, kappa, dt);
+  const double kappa = std::tan(last_.steer_rad) / g_.tractor_wheelbase_m;
+  const VehicleState predicted = euler_step(g_, estimate_, last_.speed_mps, kappa, dt);
   // Written from the measurement, so angles stay on its branch (a heading
   // that counts whole turns keeps counting them).
   const VehicleState& z = m.state;
@@ -48,9 +45,6 @@ Measurement MeasurementFilter::update(const Measurement& m) {
   estimate_.y_m = z.y_m + keep * (predicted.y_m - z.y_m);
   estimate_.heading_rad = z.heading_rad + keep * wrap_angle(predicted.heading_rad - z.heading_rad);
   estimate_.articulation_rad = z.articulation_rad + keep * wrap_angle(predicted.articulation_rad - z.articulation_rad);
-  last_time_s_ = m.time_s;
-  last_speed_mps_ = m.speed_mps;
-  last_steer_rad_ = m.steer_rad;
   last_ = m;
   Measurement out = m;
   out.state = estimate_;

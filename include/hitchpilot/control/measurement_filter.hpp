@@ -21,20 +21,20 @@ class MeasurementFilter {
   /// Forgets the estimate: the next update() starts from its measurement.
   void clear() { started_ = false; }
   /// The filtered measurement for m (speed and steering are passed through).
-  /// A first call, a step back in time, a gap over 0.5 s or another sample
-  /// at the previous call's time restarts from m; the previous call's
-  /// measurement again returns the estimate unchanged (the same sample read
-  /// twice). m must be finite.
+  /// A first call, a step back in time, a gap over 0.5 s or another pose at
+  /// the previous call's time restarts from m; the previous call's time and
+  /// pose again (same_sample) return the estimate unchanged, the same sample
+  /// read twice. m must be finite.
   Measurement update(const Measurement& m);
 
  private:
   VehicleGeometry g_;
   double gain_;
   bool started_ = false;
-  double last_time_s_ = 0.0;
-  double last_speed_mps_ = 0.0, last_steer_rad_ = 0.0;
   VehicleState estimate_;
-  Measurement last_;  ///< the last measurement taken, to tell a sample read twice
+  /// The last measurement taken: its speed and steering carry the estimate
+  /// over the next period, and it tells a sample read twice.
+  Measurement last_;
 };
 
 /// The same time and pose (position, heading, articulation): the same sample.
