@@ -15,8 +15,19 @@ option(HITCHPILOT_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang onl
 
 include(GNUInstallDirs)
 
-# --- the library: models, paths, laws, controllers, plants, simulation; no I/O
-add_library(hitchpilot
+# GCC 12 at -O3 warns of an overlapping memcpy in `"," + std::string(...)`
+# (in the writers and the MuJoCo model's XML), a false positive of that
+# compiler (GCC bug 105329; Apache Traffic Server silences the same message
+# on Debian 12).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
+
+# --- the controller library: vehicle models, paths, lateral laws, the
+# controllers (IPOPT, privately, for the NMPC and the articulation plans) and
+# the kinematic plant as a stand-in vehicle. What a vehicle stack embeds:
+# no I/O, no simulation, no MuJoCo.
+add_library(hitchpilot_control
   src/vehicle/geometry.cpp
   src/vehicle/kinematic_model.cpp
   src/path/quintic_hermite.cpp
@@ -31,6 +42,13 @@ add_library(hitchpilot
   src/control/predictive_trailer_controller.cpp
   src/control/baselines.cpp
   src/plant/kinematic_plant.cpp
+)
+add_library(hitchpilot::control ALIAS hitchpilot_control)
+set_target_properties(hitchpilot_control PROPERTIES EXPORT_NAME control)
+
+# --- the full library: the controller library, the other plants (dynamic,
+# MuJoCo, privately), scenarios, metrics, simulation, comparison and sweeps; no I/O
+add_library(hitchpilot
   src/scenario/scenario.cpp
   src/metrics/metrics.cpp
   src/sim/simulation.cpp
@@ -41,14 +59,17 @@ add_library(hitchpilot
   src/sweep/aggregate.cpp
 )
 add_library(hitchpilot::hitchpilot ALIAS hitchpilot)
+target_link_libraries(hitchpilot PUBLIC hitchpilot_control)
 include(cmake/nmpc.cmake)
 include(cmake/plants.cmake)
-target_include_directories(hitchpilot PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_features(hitchpilot PUBLIC cxx_std_20)
-target_compile_options(hitchpilot PRIVATE -Wall -Wextra -Wpedantic)
-set_target_properties(hitchpilot PROPERTIES POSITION_INDEPENDENT_CODE ON)
+foreach(lib hitchpilot_control hitchpilot)
+  target_include_directories(${lib} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(${lib} PUBLIC cxx_std_20)
+  target_compile_options(${lib} PRIVATE -Wall -Wextra -Wpedantic)
+  set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endforeach()
 
 # --- I/O: scenario files, trace and summary writers (used by the CLI and tests)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -78,7 +99,7 @@ target_compile_definitions(hitchpilot_cli PRIVATE HITCHPILOT_VERSION="${PROJECT_
 
 # --- install and package config, for find_package(hitchpilot)
 include(CMakePackageConfigHelpers)
-install(TARGETS hitchpilot hitchpilot_io EXPORT hitchpilotTargets
+install(TARGETS hitchpilot_control hitchpilot hitchpilot_io EXPORT hitchpilotTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS hitchpilot_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

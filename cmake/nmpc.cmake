@@ -1,10 +1,10 @@
 # The NMPC baseline controller (issue 3, docs/nmpc.md) and the articulation
 # plan of the paper's controller (docs/controller.md): their sources go into
-# the core library, which links IPOPT privately.
+# the controller library (hitchpilot_control), which links IPOPT privately.
 #
 # IPOPT comes from pkg-config (Debian: coinor-libipopt-dev). It is wrapped in
 # an INTERFACE target, hitchpilot_ipopt, that is installed into the same
-# export set as the library: a static hitchpilot exports its private link as
+# export set as the libraries: a static hitchpilot_control exports its private link as
 # $<LINK_ONLY:hitchpilot::hitchpilot_ipopt>, and that target is then defined
 # by hitchpilotTargets.cmake itself, so find_package(hitchpilot) needs no
 # pkg-config call of its own. Installed consumers link IPOPT by the plain
@@ -29,9 +29,9 @@ target_link_directories(hitchpilot_ipopt INTERFACE
   $<INSTALL_INTERFACE:${HITCHPILOT_IPOPT_LIBRARY_DIRS}>)
 install(TARGETS hitchpilot_ipopt EXPORT hitchpilotTargets)
 
-target_sources(hitchpilot PRIVATE
+target_sources(hitchpilot_control PRIVATE
   ${PROJECT_SOURCE_DIR}/src/control/nmpc_controller.cpp
   ${PROJECT_SOURCE_DIR}/src/control/nmpc_transcription.cpp
   ${PROJECT_SOURCE_DIR}/src/lateral/articulation_plan.cpp
   ${PROJECT_SOURCE_DIR}/src/core/ipopt_lock.cpp)
-target_link_libraries(hitchpilot PRIVATE hitchpilot_ipopt)
+target_link_libraries(hitchpilot_control PRIVATE hitchpilot_ipopt)

@@ -1,6 +1,7 @@
 # Plants beyond the kinematic model (issue 4, docs/plants.md): the dynamic
 # two-body plant with tyre forces, its tyre model, and the measurement
-# imperfection channel. Sources go into the core library; no new dependency.
+# imperfection channel. Sources go into the full library (hitchpilot), not the
+# controller library a vehicle stack embeds; no new dependency.
 target_sources(hitchpilot PRIVATE
   ${PROJECT_SOURCE_DIR}/src/plant/tire.cpp
   ${PROJECT_SOURCE_DIR}/src/plant/dynamic_plant.cpp
@@ -14,8 +15,9 @@ target_link_libraries(trailer_types PRIVATE hitchpilot hitchpilot_io)
 # library mujoco). Wrapped like IPOPT in cmake/nmpc.cmake: an INTERFACE
 # target in the library's export set, so a static hitchpilot's private link
 # ($<LINK_ONLY:hitchpilot::hitchpilot_mujoco>) resolves in installed
-# consumers without a find_package(mujoco) of their own. Build tree: the
-# found paths; install tree: the plain library name on the system path.
+# consumers without a find_package(mujoco) of their own. hitchpilot::control
+# does not link it. Build tree: the found paths; install tree: the plain
+# library name on the system path.
 find_path(HITCHPILOT_MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
 find_library(HITCHPILOT_MUJOCO_LIBRARY mujoco REQUIRED)
 add_library(hitchpilot_mujoco INTERFACE)

@@ -1,15 +1,61 @@
 #!/usr/bin/env bash
 # Installs the built project into a temporary prefix, then builds and runs
-# examples/embed on its own against it with find_package(hitchpilot), as a
-# vehicle-stack project would.
+# examples/embed on its own against it with find_package(hitchpilot
+# COMPONENTS control), as a vehicle-stack project would, and checks that the
+# controller alone brings no simulation dependency (MuJoCo) into its link.
+# Then builds a second consumer on the whole package (hitchpilot::hitchpilot
+# and hitchpilot::io): it reads a shipped scenario, runs it and steps the
+# MuJoCo plant once.
 set -euo pipefail
 build_dir=$1
 source_dir=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build_dir" --prefix "$work/prefix" >/dev/null
-cmake -S "$source_dir/examples/embed" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
-  -DCMAKE_BUILD_TYPE=Release >/dev/null
+# nlohmann_json hidden: the controller alone must not need it.
+# Makefiles: the link line is read from their link.txt.
+cmake -G "Unix Makefiles" -S "$source_dir/examples/embed" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DCMAKE_BUILD_TYPE=Release -DCMAKE_DISABLE_FIND_PACKAGE_nlohmann_json=ON >/dev/null
 cmake --build "$work/consumer" -j2 >/dev/null
+link_line=$(cat "$work/consumer/CMakeFiles/embed_controller.dir/link.txt")
+if grep -qi mujoco <<<"$link_line"; then
+  echo "hitchpilot::control links MuJoCo: $link_line" >&2
+  exit 1
+fi
+if ldd "$work/consumer/embed_controller" | grep -qi mujoco; then
+  echo "embed_controller loads MuJoCo:" >&2
+  ldd "$work/consumer/embed_controller" >&2
+  exit 1
+fi
+grep -q ipopt <<<"$link_line" || { echo "hitchpilot::control does not link IPOPT: $link_line" >&2; exit 1; }
 "$work/consumer/embed_controller" | tail -1 | grep -q "^docked after"
-echo "installed package found, example built and docked"
+
+mkdir "$work/full"
+cat >"$work/full/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.25)
+project(hitchpilot_full_consumer LANGUAGES CXX)
+find_package(hitchpilot REQUIRED)
+add_executable(full_consumer main.cpp)
+target_link_libraries(full_consumer PRIVATE hitchpilot::hitchpilot hitchpilot::io)
+target_compile_features(full_consumer PRIVATE cxx_std_20)
+CMAKE
+cat >"$work/full/main.cpp" <<'CPP'
+#include <cstdio>
+#include "hitchpilot/io/scenario_json.hpp"
+#include "hitchpilot/sim/simulation.hpp"
+int main(int argc, char** argv) {
+  if (argc != 2) return 2;
+  const hitchpilot::Scenario sc = hitchpilot::io::load_scenario_file(argv[1]);
+  const hitchpilot::RunResult r = hitchpilot::run_scenario(sc);
+  auto mujoco = hitchpilot::make_plant(sc, "mujoco");
+  mujoco->reset({}, 0.0, 0.0);
+  mujoco->advance({0.0, 1.0}, 0.02);
+  std::printf("%s reached_end=%d\n", sc.name.c_str(), r.summary.reached_end ? 1 : 0);
+  return r.summary.reached_end ? 0 : 1;
+}
+CPP
+cmake -S "$work/full" -B "$work/full/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$work/full/build" -j2 >/dev/null
+"$work/full/build/full_consumer" "$source_dir/scenarios/line-backward.json" | grep -q "reached_end=1"
+echo "installed package found: the example built on hitchpilot::control alone (no MuJoCo) and docked;"
+echo "a consumer of hitchpilot::hitchpilot and hitchpilot::io read, ran and stepped MuJoCo"

@@ -1160,3 +1160,183 @@ TEST(EmbeddingContract, AClockSteppedBackAtTheDockStillFinishes) {
   }
   FAIL() << "never finished after the clock went back";
 }
+
+TEST(EmbeddingContract, TheFinishSaysWhetherTheEndWasWithinTolerance) {
+  // Standing at the end of a line, beside it by `lateral_m`, with no retry:
+  // the finish carries the settle window's miss and whether it is within
+  // end_tolerance (0.05 m by default), until reset().
+  const VehicleGeometry g;
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  p.tracking.end_retries = 0;
+  PredictiveTrailerController c(g, Path({{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}}), p);
+  auto stand_beside_end = [&](double lateral_m) {
+    const Measurement start{0.0, state_from_trailer(g, {20.0, lateral_m, 0.0}, 0.0), 0.0, 0.0};
+    c.reset(start);
+    for (int k = 0; k < 500; ++k) {
+      Measurement m = start;
+      m.time_s = k * 0.02;
+      const Command cmd = c.step(m);
+      if (cmd.status == ControlStatus::kFinished) return cmd;
+      EXPECT_EQ(cmd.status, ControlStatus::kOk) << lateral_m << " at step " << k;
+      EXPECT_FALSE(cmd.end_within_tolerance) << "judged before the finish";
+      EXPECT_EQ(cmd.end_miss_m, 0.0);
+    }
+    ADD_FAILURE() << "never finished at " << lateral_m << " m";
+    return Command{};
+  };
+  for (double lateral_m : {0.0, 0.02, -0.04}) {
+    const Command done = stand_beside_end(lateral_m);
+    EXPECT_TRUE(done.end_within_tolerance) << lateral_m;
+    EXPECT_NEAR(done.end_miss_m, std::abs(lateral_m), 1e-6);
+  }
+  for (double lateral_m : {0.2, -0.06}) {
+    const Command missed = stand_beside_end(lateral_m);
+    EXPECT_EQ(missed.status, ControlStatus::kFinished);
+    EXPECT_FALSE(missed.end_within_tolerance) << lateral_m;
+    EXPECT_NEAR(missed.end_miss_m, std::abs(lateral_m), 1e-6);
+    // Every later command keeps the judgement; reset() clears it.
+    Measurement later{20.0, state_from_trailer(g, {20.0, lateral_m, 0.0}, 0.0), 0.0, 0.0};
+    const Command again = c.step(later);
+    EXPECT_EQ(again.status, ControlStatus::kFinished);
+    EXPECT_EQ(again.end_miss_m, missed.end_miss_m);
+    later.time_s = 0.0;
+    c.reset(later);
+    EXPECT_EQ(c.step(later).end_miss_m, 0.0);
+  }
+}
+
+TEST(EmbeddingContract, TheFinishOfADockAgreesWithTheDockMeasured) {
+  // Docking on the kinematic model with the defaults: the controller's own
+  // judgement against the trailer axle's distance from the dock point.
+  const VehicleGeometry g;
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  const Scenario sc = docking_scenario();
+  PredictiveTrailerController c(g, Path(sc.path), p);
+  KinematicPlant vehicle(g, {});
+  vehicle.reset(state_from_trailer(g, {0.0, 0.0, 0.0}, 0.0), 0.0, 0.0);
+  c.reset({0.0, vehicle.state(), 0.0, 0.0});
+  for (int k = 0; k < 10000; ++k) {
+    const Command cmd = c.step({k * 0.02, vehicle.state(), vehicle.speed_mps(), vehicle.steer_rad()});
+    if (cmd.status == ControlStatus::kFinished) {
+      const Pose2 axle = trailer_axle_pose(g, vehicle.state());
+      const double measured_m = std::hypot(axle.x_m + 19.0, axle.y_m + 25.0);
+      EXPECT_TRUE(cmd.end_within_tolerance) << measured_m;
+      // Standing still with a clean sensor, the window's mean is where it stands.
+      EXPECT_NEAR(cmd.end_miss_m, measured_m, 1e-6);
+      EXPECT_LT(cmd.end_miss_m, p.tracking.end_tolerance_m);
+      return;
+    }
+    ASSERT_EQ(cmd.status, ControlStatus::kOk) << k;
+    vehicle.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  FAIL() << "never finished";
+}
+
+TEST(EmbeddingContract, ReengagedMidMissionItPicksUpTheSegmentGiven) {
+  // Forward to a cusp at x = 20, then back over the same line and into a
+  // 90 deg turn. Standing at x = 14 the vehicle is on both segments: reset()
+  // takes the first (forward to the cusp), reset(m, 1) the second (reverse
+  // from here), as a stack re-engaging after an operator took over would want.
+  const VehicleGeometry g;
+  const Path path({{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}},
+                   {Direction::kBackward, {{20, 0, 0, 0}, {8, 0, 0, 0}, {1, -7, 0.5 * kPi, 0}, {1, -20, 0.5 * kPi, 0}}}});
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  PredictiveTrailerController c(g, path, p);
+  const VehicleState start = state_from_trailer(g, {14.0, 0.0, 0.0}, 0.0);
+
+  c.reset({0.0, start, 0.0, 0.0});
+  const Command first = c.step({0.02, start, 0.0, 0.0});
+  EXPECT_EQ(first.segment, 0u);
+  EXPECT_GT(first.speed_mps, 0.0);
+
+  EXPECT_THROW(c.reset({0.0, start, 0.0, 0.0}, 2), std::out_of_range);
+  // Refused before anything changed: the same commands as a twin that was
+  // never asked (its speed ramp, filter and progress untouched).
+  PredictiveTrailerController twin(g, path, p);
+  twin.reset({0.0, start, 0.0, 0.0});
+  (void)twin.step({0.02, start, 0.0, 0.0});
+  for (int k = 2; k < 6; ++k) {
+    const Measurement m{k * 0.02, start, 0.0, 0.0};
+    const Command a = c.step(m), b = twin.step(m);
+    EXPECT_EQ(a.status, ControlStatus::kOk);
+    EXPECT_EQ(a.segment, 0u);
+    EXPECT_EQ(a.speed_mps, b.speed_mps) << k;
+    EXPECT_EQ(a.steer_rad, b.steer_rad) << k;
+  }
+
+  KinematicPlant vehicle(g, {});
+  vehicle.reset(start, 0.0, 0.0);
+  c.reset({0.0, start, 0.0, 0.0}, 1);
+  double max_x_m = -1e9;
+  for (int k = 0; k < 5000; ++k) {
+    const Command cmd = c.step({k * 0.02, vehicle.state(), vehicle.speed_mps(), vehicle.steer_rad()});
+    if (cmd.status == ControlStatus::kFinished) {
+      EXPECT_TRUE(cmd.end_within_tolerance) << cmd.end_miss_m;
+      const Pose2 axle = trailer_axle_pose(g, vehicle.state());
+      EXPECT_LT(std::hypot(axle.x_m - 1.0, axle.y_m + 20.0), p.tracking.end_tolerance_m);
+      // Never drove forward toward the cusp it had already passed.
+      EXPECT_LT(max_x_m, 14.0 + 0.05);
+      return;
+    }
+    ASSERT_EQ(cmd.status, ControlStatus::kOk) << k;
+    EXPECT_EQ(cmd.segment, 1u) << k;
+    EXPECT_LE(cmd.speed_mps, 0.0) << k;
+    max_x_m = std::max(max_x_m, trailer_axle_pose(g, vehicle.state()).x_m);
+    vehicle.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
+  }
+  FAIL() << "never finished from segment 1";
+}
+
+TEST(SpeedProfile, ARampLandsOnItsTargetWithinTheLimit) {
+  // From rest to a speed and back, and across zero, forward and reversing,
+  // at control periods down to the scenario reader's shortest: each command
+  // moves by at most the limit's step (the acceleration's when speeding up,
+  // the deceleration's when slowing or crossing zero), and the last lands on
+  // the target itself (the plain clamp left 5e-14 m/s for one more period
+  // from 2.5 m/s at 5 ms, 2e-12 at 0.1 ms). Counted on a clock stamped k dt
+  // as a loop stamps it, not summed.
+  SpeedLimits l;
+  l.max_accel_mps2 = 0.4;
+  l.max_decel_mps2 = 0.7;
+  for (double speed : {1.0, -1.0, 0.37, -1.234, 2.5, -2.5, 0.16, 10.0})
+    for (double dt : {0.1, 0.033, 0.02, 0.01, 0.005, 5e-4, 2e-4, 1e-4}) {
+      for (auto [from, to] : {std::pair{0.0, speed}, std::pair{speed, 0.0}, std::pair{speed, -speed}}) {
+        double v = from;
+        long n = 0;
+        while (v != to && n < 1000000) {
+          const bool slowing = std::abs(to) < std::abs(v) || to * v < 0.0;
+          const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * ((n + 1) * dt - n * dt);
+          const double next = ramp_speed(l, v, to, (n + 1) * dt - n * dt);
+          ASSERT_LE(std::abs(next - v), step + 1e-9) << from << " -> " << to << " at " << dt;
+          ASSERT_TRUE(next == to || std::abs(next - to) > 1e-9)
+              << from << " -> " << to << " at " << dt << " lingers " << next - to;
+          v = next;
+          ++n;
+        }
+        EXPECT_EQ(v, to);
+        // Braking to 0, then speeding up in the other gear: one step more
+        // than the exact quotient at most (the step that reaches 0 may be
+        // short), never fewer than the quotient less one.
+        const double braking_mps = to * from < 0.0 ? std::abs(from) : std::max(std::abs(from) - std::abs(to), 0.0);
+        const double speeding_mps = to * from < 0.0 ? std::abs(to) : std::max(std::abs(to) - std::abs(from), 0.0);
+        const double steps = braking_mps / (l.max_decel_mps2 * dt) + speeding_mps / (l.max_accel_mps2 * dt);
+        EXPECT_GE(n, static_cast<long>(std::floor(steps - 1e-6))) << from << " -> " << to << " at " << dt;
+        EXPECT_LE(n, static_cast<long>(std::ceil(steps + 1e-6)) + 1) << from << " -> " << to << " at " << dt;
+      }
+    }
+}
+
+TEST(SpeedProfile, TheStopFollowsTheBrakingCurveDownToTheCreepSpeed) {
+  const SpeedLimits l;  // 1 m/s, 0.4 m/s2, creep 0.05 m/s, stop within 1 cm
+  EXPECT_EQ(speed_to_stop(l, 100.0), l.cruise_mps);
+  // v^2 = 2 a d over what is left beyond the stop tolerance.
+  EXPECT_NEAR(speed_to_stop(l, 0.5 + l.stop_tolerance_m), std::sqrt(2.0 * 0.4 * 0.5), 1e-12);
+  EXPECT_EQ(speed_to_stop(l, l.stop_tolerance_m + 1e-4), l.creep_mps);
+  EXPECT_EQ(speed_to_stop(l, l.stop_tolerance_m), 0.0);
+  EXPECT_EQ(speed_to_stop(l, -1.0), 0.0);
+  // Never faster nearer the stop.
+  for (double d = 0.0; d < 3.0; d += 0.001) EXPECT_LE(speed_to_stop(l, d), speed_to_stop(l, d + 0.001));
+}

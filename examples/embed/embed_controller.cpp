@@ -64,15 +64,14 @@ int main() {
         break;
       case ControlStatus::kFinished: {
         // Stopped at the end and judged; with the retries spent it may still
-        // be outside end_tolerance, so the stack measures the pose itself.
+        // be outside end_tolerance, which the command says.
         const Pose2 axle = trailer_axle_pose(geometry, m.state);
-        const double miss_m = std::hypot(axle.x_m - dock_x_m, axle.y_m - dock_y_m);
-        if (miss_m > params.tracking.end_tolerance_m) {
-          std::fprintf(stderr, "stopped %.3f m from the dock: beyond the tolerance\n", miss_m);
+        if (!cmd.end_within_tolerance) {
+          std::fprintf(stderr, "stopped %.3f m from the dock: not judged within the tolerance\n", cmd.end_miss_m);
           return 1;
         }
-        std::printf("docked after %.1f s: trailer axle at (%.3f, %.3f), heading %.4f rad\n", m.time_s, axle.x_m,
-                    axle.y_m, axle.heading_rad);
+        std::printf("docked after %.1f s, %.3f m from the dock point: trailer axle at (%.3f, %.3f), heading %.4f rad\n",
+                    m.time_s, cmd.end_miss_m, axle.x_m, axle.y_m, axle.heading_rad);
         return 0;
       }
       case ControlStatus::kInvalidMeasurement:

@@ -134,12 +134,16 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
     sent_.resize(static_cast<std::size_t>(std::ceil(params.latency_compensation_s / kMinLatencyPeriodS)) + 2);
 }
 
-void TrackingController::reset(const Measurement& measured) {
+void TrackingController::reset(const Measurement& measured, std::size_t segment) {
+  // The retry legs after the final segment are the controller's, not the caller's.
+  if (segment > final_index_)
+    throw std::out_of_range("segment: " + std::to_string(segment) + " is past the path's last segment (" +
+                            std::to_string(final_index_) + ")");
   // On the articulation's own branch, as step() takes it.
   Measurement m = measured;
   m.state.articulation_rad = same_branch(m.state.articulation_rad);
   const Pose2 cp = control_point(m.state);
-  progress_.reset(cp.position(), cp.heading_rad);
+  progress_.reset(cp.position(), cp.heading_rad, segment);
   filter_.clear();
   finished_ = false;
   reapproaching_ = false;
@@ -343,6 +347,8 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
         const bool can_retry = retries_ < params_.end_retries.value_or(0) && pull_away_m_ > params_.overshoot_tolerance_m;
         if (!can_retry || within) {
           finished_ = true;
+          end_within_tolerance_ = within;
+          end_miss_m_ = miss_m;
           return safe_stop(ControlStatus::kFinished, m);
         }
         // Missed the end point sideways: pull away along the final segment

@@ -2,10 +2,11 @@
 
 namespace hitchpilot {
 
-void PathProgress::reset(Vec2 point, double heading) {
-  segment_ = 0;
+void PathProgress::reset(Vec2 point, double heading, std::size_t index) {
+  const PathSegment& seg = path_->segment(index);
+  segment_ = index;
   has_leg_end_ = false;
-  projection_ = segment().project_global(point, heading);
+  projection_ = seg.project_global(point, heading);
 }
 
 const Projection& PathProgress::update(Vec2 point, double heading) {

@@ -41,9 +41,8 @@ enum class ControlStatus {
   kOk,
   /// The vehicle stopped at the end of the path and the end was judged: within
   /// end_tolerance, or missed with no retry left (TrackingParams::end_retries;
-  /// the peers retry none by default). The command does not tell which: an
-  /// embedder that must know measures the control point against the path's
-  /// last knot (as the simulator's `reached_end` does).
+  /// the peers retry none by default). Command::end_within_tolerance and
+  /// Command::end_miss_m tell which.
   kFinished,
   kInvalidMeasurement,   ///< A non-finite value in the measurement.
   kLostPath,             ///< The control point is too far from the path.
@@ -62,6 +61,17 @@ struct Command {
   std::size_t segment = 0;   ///< Index of the path segment being driven.
   /// Approaches of the path's end retried so far (TrackingParams::end_retries).
   int end_retries = 0;
+  /// Once the end has been judged for good (from the first kFinished until
+  /// reset()): whether the stop was accepted within end_tolerance, judged
+  /// on the settle window's mean moved away from the end point by three
+  /// standard errors. False before, and when the end was missed with no
+  /// retry left; a noisy sensor that leaves the window undecided gives false
+  /// even with end_miss_m below the tolerance.
+  bool end_within_tolerance = false;
+  /// Once the end has been judged for good: the distance, in metres, of the
+  /// settle window's mean control point from the path's end point, along
+  /// and across the final segment. 0 before.
+  double end_miss_m = 0.0;
 };
 
 /// A path-tracking controller bound to one vehicle and one path.

@@ -83,7 +83,8 @@ struct PredictiveParams {
   /// start is planned with the full rate, since it is not fed forward.
   double plan_steer_rate_share = 0.5;
   /// When reset() finds the vehicle off the path (or off the plan), make the
-  /// first segment's plan from the measured state, so that the trailer joins
+  /// plan of the segment it starts on (the first, or the one given to
+  /// reset(m, segment)) from the measured state, so that the trailer joins
   /// the path along a feasible optimal approach rather than by the lateral
   /// law alone. reset() then allocates and runs IPOPT (tens of ms). Needs
   /// plan_beyond_reach and anticipation > 0.

@@ -30,7 +30,13 @@ inline double speed_to_stop(const SpeedLimits& l, double remaining_m) {
 inline double ramp_speed(const SpeedLimits& l, double previous_mps, double target_mps, double dt_s) {
   const bool slowing = std::abs(target_mps) < std::abs(previous_mps) || target_mps * previous_mps < 0.0;
   const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * std::max(dt_s, 0.0);
-  return std::clamp(target_mps, previous_mps - step, previous_mps + step);
+  const double next = std::clamp(target_mps, previous_mps - step, previous_mps + step);
+  // Within rounding of the target, land on it: the sums of earlier commands
+  // carry up to 1e-12 m/s of rounding, which the clamp would leave for one
+  // more period (a stop that is not 0, a standing vehicle not kStopped).
+  // The limit is exceeded by at most kLandMps.
+  constexpr double kLandMps = 1e-9;
+  return std::abs(next - target_mps) <= kLandMps ? target_mps : next;
 }
 
 }  // namespace hitchpilot

@@ -99,7 +99,17 @@ class TrackingController : public Controller {
   TrackingController(const VehicleGeometry& g, const Path& path, const TrackingParams& params);
   TrackingController(const TrackingController&) = delete;
   TrackingController& operator=(const TrackingController&) = delete;
-  void reset(const Measurement& m) override;
+  /// Starts on the path's first segment (Controller::reset). Final: a
+  /// controller adds to it in on_reset(), which both overloads call.
+  void reset(const Measurement& m) final { reset(m, 0); }
+  /// Starts on segment `segment` of the given path instead: a re-engagement
+  /// mid-mission (after an operator took over on segment 2, say) picks up
+  /// there rather than on the first segment, which may pass the same place
+  /// in the other gear. The control point is projected on that segment
+  /// alone, its closest point anywhere along it. Throws std::out_of_range
+  /// ("segment: ...") for an index past the path's last segment, before
+  /// anything changes.
+  void reset(const Measurement& m, std::size_t segment);
   Command step(const Measurement& m) noexcept final;
 
   /// m carried forward across TrackingParams::latency_compensation_s with
@@ -155,6 +165,8 @@ class TrackingController : public Controller {
   void label(Command& c) const {
     c.segment = std::min(progress_.segment_index(), final_index_);
     c.end_retries = retries_;
+    c.end_within_tolerance = finished_ && end_within_tolerance_;
+    c.end_miss_m = finished_ ? end_miss_m_ : 0.0;
   }
   bool on_final_leg() const {
     return progress_.segment_index() == final_index_ || progress_.segment_index() == approach_index_;
@@ -175,6 +187,8 @@ class TrackingController : public Controller {
   double pull_away_m_ = 0.0;       ///< length of the pull-away leg
   int retries_ = 0;                ///< retries started since reset
   bool finished_ = false;
+  bool end_within_tolerance_ = false;  ///< the final judgement, once finished_
+  double end_miss_m_ = 0.0;            ///< the settle window's mean miss, once finished_
   bool was_reset_ = false;      ///< reset() has run: step() has a progress to follow
   bool stepped_ = false;        ///< a command was ramped since reset (last_time_s_ is a step's)
   Measurement last_stepped_;    ///< the raw measurement of that step

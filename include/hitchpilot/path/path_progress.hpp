@@ -12,8 +12,9 @@ class PathProgress {
  public:
   explicit PathProgress(const Path& path) : path_(&path) {}
 
-  /// Starts on segment 0 from the closest point to `point`.
-  void reset(Vec2 point, double body_heading_rad);
+  /// Starts on segment `index` (0: the first) from its closest point to
+  /// `point`. Throws std::out_of_range for an index past the path.
+  void reset(Vec2 point, double body_heading_rad, std::size_t index = 0);
   /// Re-projects after the point moved (continuously) since the last call.
   const Projection& update(Vec2 point, double body_heading_rad);
   /// Moves on to the next segment, starting from its first knot.
