@@ -22,9 +22,10 @@ if grep -qi mujoco <<<"$link_line"; then
   echo "hitchpilot::control links MuJoCo: $link_line" >&2
   exit 1
 fi
-if ldd "$work/consumer/embed_controller" | grep -qi mujoco; then
-  echo "embed_controller loads MuJoCo:" >&2
-  ldd "$work/consumer/embed_controller" >&2
+# Read first: inside an `if`, a failing ldd in a pipeline would pass unseen.
+deps=$(ldd "$work/consumer/embed_controller")
+if grep -qi mujoco <<<"$deps"; then
+  echo "embed_controller loads MuJoCo: $deps" >&2
   exit 1
 fi
 grep -q ipopt <<<"$link_line" || { echo "hitchpilot::control does not link IPOPT: $link_line" >&2; exit 1; }
@@ -40,6 +41,7 @@ target_link_libraries(full_consumer PRIVATE hitchpilot::hitchpilot hitchpilot::i
 target_compile_features(full_consumer PRIVATE cxx_std_20)
 CMAKE
 cat >"$work/full/main.cpp" <<'CPP'
+#include <cmath>
 #include <cstdio>
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
@@ -50,12 +52,13 @@ int main(int argc, char** argv) {
   auto mujoco = hitchpilot::make_plant(sc, "mujoco");
   mujoco->reset({}, 0.0, 0.0);
   mujoco->advance({0.0, 1.0}, 0.02);
-  std::printf("%s reached_end=%d\n", sc.name.c_str(), r.summary.reached_end ? 1 : 0);
-  return r.summary.reached_end ? 0 : 1;
+  const bool moved = std::isfinite(mujoco->state().x_m) && mujoco->state().x_m > 0.0;
+  std::printf("%s reached_end=%d mujoco_moved=%d\n", sc.name.c_str(), r.summary.reached_end ? 1 : 0, moved ? 1 : 0);
+  return r.summary.reached_end && moved ? 0 : 1;
 }
 CPP
 cmake -S "$work/full" -B "$work/full/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/full/build" -j2 >/dev/null
-"$work/full/build/full_consumer" "$source_dir/scenarios/line-backward.json" | grep -q "reached_end=1"
+"$work/full/build/full_consumer" "$source_dir/scenarios/line-backward.json" | grep -q "reached_end=1 mujoco_moved=1"
 echo "installed package found: the example built on hitchpilot::control alone (no MuJoCo) and docked;"
 echo "a consumer of hitchpilot::hitchpilot and hitchpilot::io read, ran and stepped MuJoCo"

@@ -1189,6 +1189,13 @@ TEST(EmbeddingContract, TheFinishSaysWhetherTheEndWasWithinTolerance) {
     const Command done = stand_beside_end(lateral_m);
     EXPECT_TRUE(done.end_within_tolerance) << lateral_m;
     EXPECT_NEAR(done.end_miss_m, std::abs(lateral_m), 1e-6);
+    // Kept beside another status: a broken sample after the finish.
+    Measurement broken{20.0, state_from_trailer(g, {20.0, lateral_m, 0.0}, 0.0), 0.0, 0.0};
+    broken.state.y_m = std::nan("");
+    const Command refused = c.step(broken);
+    EXPECT_EQ(refused.status, ControlStatus::kInvalidMeasurement);
+    EXPECT_TRUE(refused.end_within_tolerance) << lateral_m;
+    EXPECT_EQ(refused.end_miss_m, done.end_miss_m);
   }
   for (double lateral_m : {0.2, -0.06}) {
     const Command missed = stand_beside_end(lateral_m);
@@ -1200,6 +1207,13 @@ TEST(EmbeddingContract, TheFinishSaysWhetherTheEndWasWithinTolerance) {
     const Command again = c.step(later);
     EXPECT_EQ(again.status, ControlStatus::kFinished);
     EXPECT_EQ(again.end_miss_m, missed.end_miss_m);
+    // Also beside another status: a broken sample after the finish.
+    Measurement broken = later;
+    broken.state.x_m = std::nan("");
+    const Command refused = c.step(broken);
+    EXPECT_EQ(refused.status, ControlStatus::kInvalidMeasurement);
+    EXPECT_EQ(refused.end_miss_m, missed.end_miss_m);
+    EXPECT_FALSE(refused.end_within_tolerance);
     later.time_s = 0.0;
     c.reset(later);
     EXPECT_EQ(c.step(later).end_miss_m, 0.0);
@@ -1295,38 +1309,40 @@ TEST(SpeedProfile, ARampLandsOnItsTargetWithinTheLimit) {
   // at control periods down to the scenario reader's shortest: each command
   // moves by at most the limit's step (the acceleration's when speeding up,
   // the deceleration's when slowing or crossing zero), and the last lands on
-  // the target itself (the plain clamp left 5e-14 m/s for one more period
-  // from 2.5 m/s at 5 ms, 2e-12 at 0.1 ms). Counted on a clock stamped k dt
-  // as a loop stamps it, not summed.
-  SpeedLimits l;
-  l.max_accel_mps2 = 0.4;
-  l.max_decel_mps2 = 0.7;
-  for (double speed : {1.0, -1.0, 0.37, -1.234, 2.5, -2.5, 0.16, 10.0})
-    for (double dt : {0.1, 0.033, 0.02, 0.01, 0.005, 5e-4, 2e-4, 1e-4}) {
-      for (auto [from, to] : {std::pair{0.0, speed}, std::pair{speed, 0.0}, std::pair{speed, -speed}}) {
-        double v = from;
-        long n = 0;
-        while (v != to && n < 1000000) {
-          const bool slowing = std::abs(to) < std::abs(v) || to * v < 0.0;
-          const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * ((n + 1) * dt - n * dt);
-          const double next = ramp_speed(l, v, to, (n + 1) * dt - n * dt);
-          ASSERT_LE(std::abs(next - v), step + 1e-9) << from << " -> " << to << " at " << dt;
-          ASSERT_TRUE(next == to || std::abs(next - to) > 1e-9)
-              << from << " -> " << to << " at " << dt << " lingers " << next - to;
-          v = next;
-          ++n;
+  // the target itself (the plain clamp left 2e-14 m/s for one more period
+  // braking from 2.5 m/s at 5 ms with the default limits, 3e-12 at 0.1 ms).
+  // Counted on a clock stamped k dt as a loop stamps it, not summed.
+  for (const double decel_mps2 : {0.4, 0.7}) {
+    SpeedLimits l;
+    l.max_accel_mps2 = 0.4;
+    l.max_decel_mps2 = decel_mps2;
+    for (double speed : {1.0, -1.0, 0.37, -1.234, 2.5, -2.5, 0.16, 10.0})
+      for (double dt : {0.1, 0.033, 0.02, 0.01, 0.005, 5e-4, 2e-4, 1e-4}) {
+        for (auto [from, to] : {std::pair{0.0, speed}, std::pair{speed, 0.0}, std::pair{speed, -speed}}) {
+          double v = from;
+          long n = 0;
+          while (v != to && n < 1000000) {
+            const bool slowing = std::abs(to) < std::abs(v) || to * v < 0.0;
+            const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * ((n + 1) * dt - n * dt);
+            const double next = ramp_speed(l, v, to, (n + 1) * dt - n * dt);
+            ASSERT_LE(std::abs(next - v), step + 1e-9) << from << " -> " << to << " at " << dt;
+            ASSERT_TRUE(next == to || std::abs(next - to) > 1e-9)
+                << from << " -> " << to << " at " << dt << " lingers " << next - to;
+            v = next;
+            ++n;
+          }
+          EXPECT_EQ(v, to);
+          // Braking to 0, then speeding up in the other gear: one step more
+          // than the exact quotient at most (the step that reaches 0 may be
+          // short), never fewer than the quotient less one.
+          const double braking_mps = to * from < 0.0 ? std::abs(from) : std::max(std::abs(from) - std::abs(to), 0.0);
+          const double speeding_mps = to * from < 0.0 ? std::abs(to) : std::max(std::abs(to) - std::abs(from), 0.0);
+          const double steps = braking_mps / (l.max_decel_mps2 * dt) + speeding_mps / (l.max_accel_mps2 * dt);
+          EXPECT_GE(n, static_cast<long>(std::floor(steps - 1e-6))) << from << " -> " << to << " at " << dt;
+          EXPECT_LE(n, static_cast<long>(std::ceil(steps + 1e-6)) + 1) << from << " -> " << to << " at " << dt;
         }
-        EXPECT_EQ(v, to);
-        // Braking to 0, then speeding up in the other gear: one step more
-        // than the exact quotient at most (the step that reaches 0 may be
-        // short), never fewer than the quotient less one.
-        const double braking_mps = to * from < 0.0 ? std::abs(from) : std::max(std::abs(from) - std::abs(to), 0.0);
-        const double speeding_mps = to * from < 0.0 ? std::abs(to) : std::max(std::abs(to) - std::abs(from), 0.0);
-        const double steps = braking_mps / (l.max_decel_mps2 * dt) + speeding_mps / (l.max_accel_mps2 * dt);
-        EXPECT_GE(n, static_cast<long>(std::floor(steps - 1e-6))) << from << " -> " << to << " at " << dt;
-        EXPECT_LE(n, static_cast<long>(std::ceil(steps + 1e-6)) + 1) << from << " -> " << to << " at " << dt;
       }
-    }
+  }
 }
 
 TEST(SpeedProfile, TheStopFollowsTheBrakingCurveDownToTheCreepSpeed) {

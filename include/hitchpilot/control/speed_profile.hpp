@@ -26,15 +26,16 @@ inline double speed_to_stop(const SpeedLimits& l, double remaining_m) {
 
 /// The signed speed to command next: toward `target_mps`, changing the
 /// previous command by at most the acceleration (speeding up) or deceleration
-/// (slowing down) limit over dt_s, so gear changes and stops are gentle.
+/// (slowing down) limit over dt_s (plus at most 1e-9 m/s to land on the
+/// target), so gear changes and stops are gentle.
 inline double ramp_speed(const SpeedLimits& l, double previous_mps, double target_mps, double dt_s) {
   const bool slowing = std::abs(target_mps) < std::abs(previous_mps) || target_mps * previous_mps < 0.0;
   const double step = (slowing ? l.max_decel_mps2 : l.max_accel_mps2) * std::max(dt_s, 0.0);
   const double next = std::clamp(target_mps, previous_mps - step, previous_mps + step);
   // Within rounding of the target, land on it: the sums of earlier commands
-  // carry up to 1e-12 m/s of rounding, which the clamp would leave for one
-  // more period (a stop that is not 0, a standing vehicle not kStopped).
-  // The limit is exceeded by at most kLandMps.
+  // carry rounding (up to 3e-12 m/s measured, at a 0.1 ms period), which the
+  // clamp would leave for one more period (a stop that is not 0, a standing
+  // vehicle not kStopped). The limit is exceeded by at most kLandMps per call.
   constexpr double kLandMps = 1e-9;
   return std::abs(next - target_mps) <= kLandMps ? target_mps : next;
 }
