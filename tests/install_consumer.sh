@@ -5,7 +5,9 @@
 # controller alone brings no simulation dependency (MuJoCo) into its link.
 # Then builds a second consumer on the whole package (hitchpilot::hitchpilot
 # and hitchpilot::io): it reads a shipped scenario, runs it and steps the
-# MuJoCo plant once.
+# MuJoCo plant once. Between the two, the package config is configured with
+# each kind of component request (required, optional, unknown, io without
+# nlohmann_json) and must find or refuse each as documented.
 set -euo pipefail
 build_dir=$1
 source_dir=$2
@@ -30,6 +32,37 @@ if grep -qi mujoco <<<"$deps"; then
 fi
 grep -q ipopt <<<"$link_line" || { echo "hitchpilot::control does not link IPOPT: $link_line" >&2; exit 1; }
 "$work/consumer/embed_controller" | tail -1 | grep -q "^docked after"
+
+# The package config's components, configured without building: what each
+# request finds, with nlohmann_json hidden where io's dependency is the point.
+# config_case NAME ok|fail PATTERN "FIND_PACKAGE ARGS" [CMAKE ARGS...]: the
+# configure must succeed or fail as said, and its output match PATTERN.
+config_case() {
+  local name=$1 expect=$2 pattern=$3 args=$4 dir="$work/config-$1" out rc
+  shift 4
+  mkdir "$dir"
+  cat >"$dir/CMakeLists.txt" <<CMAKE
+cmake_minimum_required(VERSION 3.25)
+project(hitchpilot_config_$name LANGUAGES NONE)
+find_package(hitchpilot $args)
+message(STATUS "found=\${hitchpilot_FOUND} control=\${hitchpilot_control_FOUND} io=\${hitchpilot_io_FOUND} bogus=\${hitchpilot_bogus_FOUND}")
+CMAKE
+  rc=0
+  out=$(cmake -S "$dir" -B "$dir/build" -DCMAKE_PREFIX_PATH="$work/prefix" "$@" 2>&1) || rc=$?
+  if { [ "$expect" = ok ] && [ "$rc" != 0 ]; } || { [ "$expect" = fail ] && [ "$rc" = 0 ]; }; then
+    echo "find_package(hitchpilot $args) $*: expected $expect, cmake exited $rc:" >&2
+    echo "$out" >&2
+    exit 1
+  fi
+  grep -q -- "$pattern" <<<"$out" || { echo "config case $name: no \"$pattern\" in:" >&2; echo "$out" >&2; exit 1; }
+}
+no_json=-DCMAKE_DISABLE_FIND_PACKAGE_nlohmann_json=ON
+config_case all ok "found=1 control=TRUE io=TRUE" "REQUIRED"
+config_case all-without-json fail "nlohmann_json" "REQUIRED" $no_json
+config_case optional-io ok "found=1 control=TRUE io=FALSE" "REQUIRED COMPONENTS control OPTIONAL_COMPONENTS io" $no_json
+config_case required-io fail "nlohmann_json" "REQUIRED COMPONENTS control io" $no_json
+config_case bogus fail "bogus" "REQUIRED COMPONENTS control bogus"
+config_case optional-bogus ok "found=1 control=TRUE io= bogus=FALSE" "REQUIRED COMPONENTS control OPTIONAL_COMPONENTS bogus"
 
 mkdir "$work/full"
 cat >"$work/full/CMakeLists.txt" <<'CMAKE'
@@ -61,4 +94,5 @@ cmake -S "$work/full" -B "$work/full/build" -DCMAKE_PREFIX_PATH="$work/prefix" -
 cmake --build "$work/full/build" -j2 >/dev/null
 "$work/full/build/full_consumer" "$source_dir/scenarios/line-backward.json" | grep -q "reached_end=1 mujoco_moved=1"
 echo "installed package found: the example built on hitchpilot::control alone (no MuJoCo) and docked;"
-echo "a consumer of hitchpilot::hitchpilot and hitchpilot::io read, ran and stepped MuJoCo"
+echo "a consumer of hitchpilot::hitchpilot and hitchpilot::io read, ran and stepped MuJoCo;"
+echo "the package config found or refused each component request as documented"

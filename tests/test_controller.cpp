@@ -1304,6 +1304,95 @@ TEST(EmbeddingContract, ReengagedMidMissionItPicksUpTheSegmentGiven) {
   FAIL() << "never finished from segment 1";
 }
 
+namespace {
+// Forward to a cusp at x = 20, then back over the same line and into a 90 deg
+// turn, as in ReengagedMidMissionItPicksUpTheSegmentGiven.
+Scenario cusp_and_back() {
+  Scenario sc;
+  sc.name = "cusp-and-back";
+  sc.path = {{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}},
+             {Direction::kBackward, {{20, 0, 0, 0}, {8, 0, 0, 0}, {1, -7, 0.5 * kPi, 0}, {1, -20, 0.5 * kPi, 0}}}};
+  sc.start.pose = {14.0, 0.0, 0.0};
+  sc.duration_s = 120.0;
+  return sc;
+}
+}  // namespace
+
+TEST(EmbeddingContract, EveryControllerReengagesOnTheSegmentGivenThroughTheInterface) {
+  // A stack holds make_controller's Controller, not the class behind it.
+  const Scenario sc = cusp_and_back();
+  const Path path(sc.path);
+  const VehicleState start = initial_state(sc);
+  for (const std::string& name : controller_names()) {
+    SCOPED_TRACE(name);
+    std::unique_ptr<Controller> c = make_controller(sc, path, name);
+    EXPECT_THROW(c->reset({0.0, start, 0.0, 0.0}, 2), std::out_of_range);
+    for (const std::size_t segment : {std::size_t{1}, std::size_t{0}}) {
+      c->reset({0.0, start, 0.0, 0.0}, segment);
+      // Standing, for half a second: the speed command ramps up in the
+      // segment's gear (the vehicle is not moved; only the gear is judged).
+      Command cmd;
+      for (int k = 1; k <= 25; ++k) {
+        cmd = c->step({k * 0.02, start, 0.0, 0.0});
+        ASSERT_EQ(cmd.status, ControlStatus::kOk) << segment << " " << k;
+        EXPECT_EQ(cmd.segment, segment) << k;
+      }
+      if (segment == 1) EXPECT_LT(cmd.speed_mps, 0.0);
+      else EXPECT_GT(cmd.speed_mps, 0.0);
+    }
+  }
+}
+
+TEST(EmbeddingContract, AControllerThatOnlyStartsAtTheBeginningRefusesOtherSegments) {
+  // The interface's default for a controller written outside the library.
+  struct FromTheStart : Controller {
+    int resets = 0;
+    std::string_view name() const override { return "from-the-start"; }
+    void reset(const Measurement&) override { ++resets; }
+    Command step(const Measurement&) noexcept override { return {}; }
+  } c;
+  Controller& as_interface = c;
+  as_interface.reset(Measurement{}, 0);
+  EXPECT_EQ(c.resets, 1);
+  try {
+    as_interface.reset(Measurement{}, 1);
+    FAIL() << "took segment 1";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("segment: from-the-start", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(c.resets, 1);
+}
+
+TEST(EmbeddingContract, AScenarioStartingOnALaterSegmentRunsFromThere) {
+  // start.segment: the same start pose as the whole path's run, which first
+  // drives forward to the cusp; from segment 1 the run reverses from there.
+  Scenario sc = cusp_and_back();
+  const RunResult whole = run_scenario(sc);
+  double whole_max_x_m = -1e9;
+  for (const TraceRow& row : whole.trace) whole_max_x_m = std::max(whole_max_x_m, row.state.x_m);
+  EXPECT_GT(whole_max_x_m, 19.0);  // it went to the cusp
+
+  sc.start.segment = 1;
+  const RunResult r = run_scenario(sc);
+  EXPECT_TRUE(r.summary.reached_end) << r.summary.end_reason;
+  EXPECT_FALSE(r.summary.jackknifed);
+  double max_x_m = -1e9;
+  for (const TraceRow& row : r.trace) {
+    EXPECT_EQ(row.segment, 1u) << row.t_s;
+    max_x_m = std::max(max_x_m, row.state.x_m);
+  }
+  // The tractor's rear axle starts L2 + M ahead of the trailer axle at x = 14.
+  EXPECT_LT(max_x_m, r.trace.front().state.x_m + 0.05);
+
+  sc.start.segment = 2;
+  try {
+    (void)run_scenario(sc);
+    FAIL() << "ran from segment 2 of a two-segment path";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("start.segment: ", 0), 0u) << e.what();
+  }
+}
+
 TEST(SpeedProfile, ARampLandsOnItsTargetWithinTheLimit) {
   // From rest to a speed and back, and across zero, forward and reversing,
   // at control periods down to the scenario reader's shortest: each command

@@ -399,6 +399,24 @@ TEST(ScenarioIo, SlowScenarioLowersTheDefaultCreepSpeed) {
   EXPECT_LE(sc.predictive.tracking.speed.creep_mps, 0.02);
 }
 
+TEST(ScenarioIo, TheStartSegmentIsAnIndexIntoThePath) {
+  json j = minimal();
+  EXPECT_EQ(parse(j).start.segment, 0u);  // left out: the first
+  j["path"].push_back({{"direction", "backward"}, {"knots", {{8.0, 0.0, 0.0}, {2.0, 0.0, 0.0}}}});
+  j["start"]["segment"] = 1;
+  EXPECT_EQ(parse(j).start.segment, 1u);
+  j["start"]["segment"] = 1.0;  // as tools that write every number as a float write it
+  EXPECT_EQ(parse(j).start.segment, 1u);
+  j["start"]["segment"] = 2;
+  try {
+    (void)parse(j);
+    FAIL() << "accepted segment 2 of a two-segment path";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.field(), "start.segment");
+    EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ScenarioIo, ErrorMessageNamesFileAndField) {
   json j = minimal();
   j["vehicle"]["trailer_wheelbase"] = -6.3;
@@ -460,6 +478,11 @@ std::vector<InvalidCase> invalid_cases() {
       {"missing_path", [](json& j) { j.erase("path"); }, "path"},
       {"missing_start", [](json& j) { j.erase("start"); }, "start"},
       {"missing_articulation", [](json& j) { j["start"].erase("articulation"); }, "start.articulation"},
+      // The minimal path has one segment: 0 is its only index.
+      {"start_segment_past_the_path", [](json& j) { j["start"]["segment"] = 1; }, "start.segment"},
+      {"start_segment_negative", [](json& j) { j["start"]["segment"] = -1; }, "start.segment"},
+      {"start_segment_fractional", [](json& j) { j["start"]["segment"] = 0.5; }, "start.segment"},
+      {"start_segment_string", [](json& j) { j["start"]["segment"] = "0"; }, "start.segment"},
       {"missing_speed", [](json& j) { j.erase("speed"); }, "speed"},
       {"missing_duration", [](json& j) { j.erase("duration"); }, "duration"},
       {"missing_knots", [](json& j) { j["path"][0].erase("knots"); }, "path[0].knots"},

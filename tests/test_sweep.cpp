@@ -611,6 +611,39 @@ TEST(SweepFiles, BaseScenarioSampleKeepsTheBaseParameters) {
   EXPECT_EQ(back.speed_mps, s.scenario.speed_mps);
 }
 
+TEST(SweepFiles, ABaseStartingOnALaterSegmentKeepsItUnlessTheStartIsMoved) {
+  // cusps-farm-trailer (forward, backward, forward) started on its second
+  // segment. Sampling the speed alone keeps the base's start, segment
+  // included, in the sample and in its replay file; an offset start is
+  // placed on the first segment's first point, so on segment 0.
+  const fs::path file = fs::path(HITCHPILOT_SOURCE_DIR) / "scenarios" / "cusps-farm-trailer.json";
+  nlohmann::json base = nlohmann::json::parse(read_text(file));
+  base["start"]["segment"] = 1;
+  const std::string text = base.dump(2);
+  SweepSpec spec;
+  spec.name = "later-segment";
+  spec.runs = 2;
+  spec.controllers = {"lombard2026"};
+  spec.plants = {"kinematic"};
+  spec.scenarios = {io::parse_scenario(text, file.string())};
+  ASSERT_EQ(spec.scenarios[0].start.segment, 1u);
+  spec.speed_mps = Range{0.8, 1.2};
+  io::SweepInput in = input_of(spec);
+  in.scenario_texts = {text};
+  const SweepSample kept = make_sample(spec, 1);
+  EXPECT_EQ(kept.scenario.start.segment, 1u);
+  EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(in, kept, "lombard2026", "kinematic"), "w.json").start.segment,
+            1u);
+
+  spec.lateral_offset_m = Range{-0.5, 0.5};
+  in = input_of(spec);
+  in.scenario_texts = {text};
+  const SweepSample moved = make_sample(spec, 1);
+  EXPECT_EQ(moved.scenario.start.segment, 0u);
+  EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(in, moved, "lombard2026", "kinematic"), "w.json").start.segment,
+            0u);
+}
+
 TEST(SweepSpecFile, ControllerParametersApplyToEverySampleAndItsReplay) {
   SpecFile f;
   const std::string spec = with(kSpec, "\"speed\": [1.5, 2.0]",

@@ -94,7 +94,7 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     Measurement start;
     start.state = initial_state(sc);
     start.steer_rad = sc.start.steer_rad;
-    c.reset(start);
+    c.reset(start, sc.start.segment);
     if (const hitchpilot::AnticipatedCurvature* a = c.start_plan())
       print_plan("start plan", c.start_segment(), "                joining from the start", *a, sc.speed_mps);
     if (nmpc || sc.controller == "nmpc") {

@@ -61,8 +61,8 @@ int main(int argc, char** argv) {
 
   app.footer(std::string("Scenario format: the project's scenario-format specification plus the optional\n"
                          "fields of docs/scenario-format-extensions.md (controller, plant, control_point,\n"
-                         "control_period, measurement, disturbances, start.steer, vehicle.max_articulation,\n"
-                         "description).\n"
+                         "control_period, measurement, disturbances, start.steer, start.segment,\n"
+                         "vehicle.max_articulation, description).\n"
                          "Help on one command: hitchpilot COMMAND --help\n") +
              kUnitsText + kExitCodesText +
              "\nExamples:\n"

@@ -134,6 +134,13 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
     sent_.resize(static_cast<std::size_t>(std::ceil(params.latency_compensation_s / kMinLatencyPeriodS)) + 2);
 }
 
+void Controller::reset(const Measurement& m, std::size_t segment) {
+  if (segment != 0)
+    throw std::invalid_argument("segment: " + std::string(name()) + " starts only on the path's first segment (0), not " +
+                                std::to_string(segment));
+  reset(m);
+}
+
 void TrackingController::reset(const Measurement& measured, std::size_t segment) {
   // The retry legs after the final segment are the controller's, not the caller's.
   if (segment > final_index_)

@@ -314,7 +314,7 @@ class ScenarioParser {
     sc.duration_s = positive(top.required("duration"), "duration", "s");
     if (sc.duration_s > kMaxDurationS)
       fail("duration", "must be at most " + fmt(kMaxDurationS) + " s, got " + fmt(sc.duration_s));
-    sc.start = start(start_json, sc.vehicle);
+    sc.start = start(start_json, sc.vehicle, sc.path.size());
 
     if (const json* d = top.optional("description"); d && string(*d, "description").size() > kMaxDescriptionBytes)
       fail("description", "is longer than " + std::to_string(kMaxDescriptionBytes) + " bytes");
@@ -492,8 +492,8 @@ class ScenarioParser {
     return knot;
   }
 
-  StartSpec start(const json& j, const VehicleGeometry& g) const {
-    const ObjectReader r(j, "start", source_, {"trailer", "tractor", "articulation", "steer"});
+  StartSpec start(const json& j, const VehicleGeometry& g, std::size_t segments) const {
+    const ObjectReader r(j, "start", source_, {"trailer", "tractor", "articulation", "steer", "segment"});
     const bool trailer = r.has("trailer"), tractor = r.has("tractor");
     if (trailer && tractor)
       fail("start", "give exactly one of \"trailer\" or \"tractor\", not both");
@@ -518,6 +518,13 @@ class ScenarioParser {
       if (std::abs(s.steer_rad) > g.max_steer_rad)
         fail("start.steer", "must be within +-vehicle.max_steer (" + fmt(g.max_steer_rad) + " rad), got " +
                                 fmt(s.steer_rad));
+    }
+    if (const json* seg = r.optional("segment")) {
+      const int k = integer(*seg, "start.segment");
+      if (k < 0 || static_cast<std::size_t>(k) >= segments)
+        fail("start.segment", "must be an index into path, in [0, " + std::to_string(segments - 1) + "], got " +
+                                  std::to_string(k));
+      s.segment = static_cast<std::size_t>(k);
     }
     return s;
   }

@@ -799,6 +799,7 @@ std::string sample_scenario_json(const SweepInput& in, const SweepSample& sample
   start[trailer ? "trailer" : "tractor"] = {sc.start.pose.x_m, sc.start.pose.y_m, sc.start.pose.heading_rad};
   start["articulation"] = sc.start.articulation_rad;
   if (sc.start.steer_rad != 0.0) start["steer"] = sc.start.steer_rad;
+  if (sc.start.segment != 0) start["segment"] = sc.start.segment;
   doc["start"] = start;
   doc["speed"] = sc.speed_mps;
   doc["duration"] = sc.duration_s;

@@ -71,6 +71,9 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   // The scenario reader refuses these; a Scenario filled in code is checked here.
   if (!(period > 0.0) || !std::isfinite(period)) throw std::invalid_argument("control_period: must be > 0");
   if (!(sc.duration_s >= 0.0) || !std::isfinite(sc.duration_s)) throw std::invalid_argument("duration: must be >= 0");
+  if (sc.start.segment >= path.segment_count())
+    throw std::invalid_argument("start.segment: " + std::to_string(sc.start.segment) +
+                                " is past the path's last segment (" + std::to_string(path.segment_count() - 1) + ")");
   plant.reset(initial_state(sc), sc.start.steer_rad, 0.0);
 
   auto truth = [&](double t) {
@@ -87,9 +90,9 @@ RunResult run_closed_loop(const Scenario& sc, const Path& path, Controller& cont
   PathProgress eval(path);
   {
     const Pose2 cp = trailer_point_pose(sc.vehicle, plant.state(), offset);
-    eval.reset(cp.position(), cp.heading_rad);
+    eval.reset(cp.position(), cp.heading_rad, sc.start.segment);
   }
-  controller.reset(truth(0.0));
+  controller.reset(truth(0.0), sc.start.segment);
 
   const auto steps = static_cast<long>(std::floor(sc.duration_s / period + 1e-9));
   out.trace.reserve(static_cast<std::size_t>(steps) + 1);

@@ -238,6 +238,9 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
     const Vec2 axle = point - sc.predictive.tracking.control_offset_m * unit(heading);
     sc.start.reference = StartSpec::Reference::kTrailer;
     sc.start.pose = {axle.x, axle.y, heading};
+    // Placed on the first segment's first point: a base that starts later on
+    // its path (start.segment) starts there no more.
+    sc.start.segment = 0;
   }
   const double steady = steady_state_articulation(g, body_curvature0);
   if (spec.articulation_rad)

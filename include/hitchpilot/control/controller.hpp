@@ -2,6 +2,7 @@
 // The interface every path-tracking controller implements, so plants,
 // simulations and comparisons can swap them.
 
+#include <cstddef>
 #include <string_view>
 
 #include "hitchpilot/vehicle/kinematic_model.hpp"
@@ -92,6 +93,15 @@ class Controller {
   /// the control step: it may allocate and plan (lombard2026 plans its join
   /// from an off-path start, tens to hundreds of ms; PredictiveParams::plan_from_start).
   virtual void reset(const Measurement& m) = 0;
+  /// As reset(m), but starting on segment `segment` of the path (0 is the
+  /// first): a re-engagement mid-mission, after an operator took over on
+  /// segment 2 say, picks up there rather than on the first segment, which
+  /// may pass the same place in the other gear. Throws std::out_of_range
+  /// ("segment: ...") for an index past the path's last segment, before
+  /// anything changes. Every shipped controller overrides it; the default,
+  /// for a controller that can only start at the beginning, is reset(m) for
+  /// segment 0 and refuses any other with std::invalid_argument.
+  virtual void reset(const Measurement& m, std::size_t segment);
   virtual Command step(const Measurement& m) noexcept = 0;
 };
 

@@ -102,14 +102,12 @@ class TrackingController : public Controller {
   /// Starts on the path's first segment (Controller::reset). Final: a
   /// controller adds to it in on_reset(), which both overloads call.
   void reset(const Measurement& m) final { reset(m, 0); }
-  /// Starts on segment `segment` of the given path instead: a re-engagement
-  /// mid-mission (after an operator took over on segment 2, say) picks up
-  /// there rather than on the first segment, which may pass the same place
-  /// in the other gear. The control point is projected on that segment
-  /// alone, its closest point anywhere along it. Throws std::out_of_range
-  /// ("segment: ...") for an index past the path's last segment, before
-  /// anything changes.
-  void reset(const Measurement& m, std::size_t segment);
+  /// Starts on segment `segment` of the given path instead
+  /// (Controller::reset). The control point is projected on that segment
+  /// alone, its closest point anywhere along it. The retry legs after the
+  /// final segment are the controller's own: an index past the path's last
+  /// segment throws std::out_of_range before anything changes.
+  void reset(const Measurement& m, std::size_t segment) final;
   Command step(const Measurement& m) noexcept final;
 
   /// m carried forward across TrackingParams::latency_compensation_s with

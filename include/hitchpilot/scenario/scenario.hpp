@@ -23,6 +23,9 @@ struct StartSpec {
   Pose2 pose;                    ///< Trailer axle centre or tractor rear-axle centre, with its heading.
   double articulation_rad = 0.0;
   double steer_rad = 0.0;        ///< Optional: initial road-wheel angle.
+  /// Optional: the path segment the run starts on (Controller::reset(m,
+  /// segment)), as a stack re-engaging mid-mission starts; 0, the first, by default.
+  std::size_t segment = 0;
 };
 
 /// A sudden disturbance of the true vehicle at time t_s (a gust, a bump, a
