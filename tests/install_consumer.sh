@@ -61,7 +61,7 @@ config_case all ok "found=1 control=TRUE io=TRUE" "REQUIRED"
 config_case all-without-json fail "nlohmann_json" "REQUIRED" $no_json
 config_case optional-io ok "found=1 control=TRUE io=FALSE" "REQUIRED COMPONENTS control OPTIONAL_COMPONENTS io" $no_json
 config_case required-io fail "nlohmann_json" "REQUIRED COMPONENTS control io" $no_json
-config_case bogus fail "bogus" "REQUIRED COMPONENTS control bogus"
+config_case bogus fail "unknown component(s) bogus" "REQUIRED COMPONENTS control bogus"
 config_case optional-bogus ok "found=1 control=TRUE io= bogus=FALSE" "REQUIRED COMPONENTS control OPTIONAL_COMPONENTS bogus"
 
 mkdir "$work/full"

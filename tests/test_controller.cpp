@@ -1368,9 +1368,10 @@ TEST(EmbeddingContract, AScenarioStartingOnALaterSegmentRunsFromThere) {
   // drives forward to the cusp; from segment 1 the run reverses from there.
   Scenario sc = cusp_and_back();
   const RunResult whole = run_scenario(sc);
+  // The trailer axle (the control point) starts at x = 14 on both runs.
   double whole_max_x_m = -1e9;
-  for (const TraceRow& row : whole.trace) whole_max_x_m = std::max(whole_max_x_m, row.state.x_m);
-  EXPECT_GT(whole_max_x_m, 19.0);  // it went to the cusp
+  for (const TraceRow& row : whole.trace) whole_max_x_m = std::max(whole_max_x_m, row.control_point.x_m);
+  EXPECT_GT(whole_max_x_m, 19.5);  // it went to the cusp at 20
 
   sc.start.segment = 1;
   const RunResult r = run_scenario(sc);
@@ -1379,10 +1380,9 @@ TEST(EmbeddingContract, AScenarioStartingOnALaterSegmentRunsFromThere) {
   double max_x_m = -1e9;
   for (const TraceRow& row : r.trace) {
     EXPECT_EQ(row.segment, 1u) << row.t_s;
-    max_x_m = std::max(max_x_m, row.state.x_m);
+    max_x_m = std::max(max_x_m, row.control_point.x_m);
   }
-  // The tractor's rear axle starts L2 + M ahead of the trailer axle at x = 14.
-  EXPECT_LT(max_x_m, r.trace.front().state.x_m + 0.05);
+  EXPECT_LT(max_x_m, 14.0 + 0.05);  // never toward the cusp
 
   sc.start.segment = 2;
   try {

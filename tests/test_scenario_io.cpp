@@ -415,6 +415,13 @@ TEST(ScenarioIo, TheStartSegmentIsAnIndexIntoThePath) {
     EXPECT_EQ(e.field(), "start.segment");
     EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
   }
+  j["start"]["segment"] = 1e12;  // whole, so out of range rather than "not an integer"
+  try {
+    (void)parse(j);
+    FAIL() << "accepted segment 1e12";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("must be an index into path"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ScenarioIo, ErrorMessageNamesFileAndField) {
@@ -483,6 +490,7 @@ std::vector<InvalidCase> invalid_cases() {
       {"start_segment_negative", [](json& j) { j["start"]["segment"] = -1; }, "start.segment"},
       {"start_segment_fractional", [](json& j) { j["start"]["segment"] = 0.5; }, "start.segment"},
       {"start_segment_string", [](json& j) { j["start"]["segment"] = "0"; }, "start.segment"},
+      {"start_segment_huge", [](json& j) { j["start"]["segment"] = 1e12; }, "start.segment"},
       {"missing_speed", [](json& j) { j.erase("speed"); }, "speed"},
       {"missing_duration", [](json& j) { j.erase("duration"); }, "duration"},
       {"missing_knots", [](json& j) { j["path"][0].erase("knots"); }, "path[0].knots"},

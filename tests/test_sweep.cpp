@@ -632,6 +632,12 @@ TEST(SweepFiles, ABaseStartingOnALaterSegmentKeepsItUnlessTheStartIsMoved) {
   in.scenario_texts = {text};
   const SweepSample kept = make_sample(spec, 1);
   EXPECT_EQ(kept.scenario.start.segment, 1u);
+  // The row describes what the run drives: the last two segments, their one
+  // cusp and their length (the time limit scales with it).
+  const Path path(spec.scenarios[0].path);
+  EXPECT_EQ(kept.segments, 2);
+  EXPECT_EQ(kept.cusps, 1);
+  EXPECT_DOUBLE_EQ(kept.path_length_m, path.segment(1).length_m() + path.segment(2).length_m());
   EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(in, kept, "lombard2026", "kinematic"), "w.json").start.segment,
             1u);
 
@@ -640,6 +646,9 @@ TEST(SweepFiles, ABaseStartingOnALaterSegmentKeepsItUnlessTheStartIsMoved) {
   in.scenario_texts = {text};
   const SweepSample moved = make_sample(spec, 1);
   EXPECT_EQ(moved.scenario.start.segment, 0u);
+  EXPECT_EQ(moved.segments, 3);
+  EXPECT_EQ(moved.cusps, 2);
+  EXPECT_DOUBLE_EQ(moved.path_length_m, path.total_length_m());
   EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(in, moved, "lombard2026", "kinematic"), "w.json").start.segment,
             0u);
 }

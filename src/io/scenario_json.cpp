@@ -520,10 +520,11 @@ class ScenarioParser {
                                 fmt(s.steer_rad));
     }
     if (const json* seg = r.optional("segment")) {
-      const int k = integer(*seg, "start.segment");
-      if (k < 0 || static_cast<std::size_t>(k) >= segments)
-        fail("start.segment", "must be an index into path, in [0, " + std::to_string(segments - 1) + "], got " +
-                                  std::to_string(k));
+      // Read as a number first: 1e12 is a whole number, past the path.
+      const double k = number(*seg, "start.segment");
+      if (k != std::floor(k)) fail("start.segment", "must be an integer, got " + fmt(k));
+      if (k < 0.0 || k >= static_cast<double>(segments))
+        fail("start.segment", "must be an index into path, in [0, " + std::to_string(segments - 1) + "], got " + fmt(k));
       s.segment = static_cast<std::size_t>(k);
     }
     return s;

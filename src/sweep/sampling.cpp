@@ -209,11 +209,20 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
     SampleRng path_rng = rng(kPath);
     sc.path = random_feasible_path(g, spec.random_paths, path_rng).segments;
   }
+  // An offset start is placed on the first segment's first point (below),
+  // so on segment 0 even where the base starts later on its path
+  // (start.segment). Otherwise the base's start is kept, segment included.
+  const bool moved_start = spec.lateral_offset_m || spec.heading_offset_rad || random_paths;
+  if (moved_start) sc.start.segment = 0;
+  const std::size_t first = sc.start.segment;
+  // What the run drives: from the start's segment on. The time limit and the
+  // disturbance's time scale with it.
   const Path path(sc.path);
-  out.segments = static_cast<int>(sc.path.size());
-  for (std::size_t j = 1; j < sc.path.size(); ++j)
+  out.segments = static_cast<int>(sc.path.size() - first);
+  for (std::size_t j = first + 1; j < sc.path.size(); ++j)
     if (sc.path[j].direction != sc.path[j - 1].direction) ++out.cusps;
-  out.path_length_m = path.total_length_m();
+  out.path_length_m = 0.0;
+  for (std::size_t j = first; j < path.segment_count(); ++j) out.path_length_m += path.segment(j).length_m();
 
   // Speed, and what the scenario reader derives from it: the controller's
   // cruise speed and a creep speed no faster than the cruise.
@@ -225,10 +234,11 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
     limits.creep_mps = default_creep;  // lowered by the reader for the base's own speed, not given
   limits.creep_mps = std::min(limits.creep_mps, sc.speed_mps);
 
-  // Start: on the path's first point, moved by the offsets.
-  const Knot& k0 = sc.path.front().knots.front();
-  const double body_curvature0 = sign_of(sc.path.front().direction) * k0.curvature_per_m;
-  if (spec.lateral_offset_m || spec.heading_offset_rad || random_paths) {
+  // Start: on the path's first point, moved by the offsets. The articulation
+  // is drawn about the steady state where the start's segment begins.
+  const Knot& k0 = sc.path[first].knots.front();
+  const double body_curvature0 = sign_of(sc.path[first].direction) * k0.curvature_per_m;
+  if (moved_start) {
     out.lateral_offset_m = draw(spec.lateral_offset_m, kLateralOffset, 0.0);
     out.heading_offset_rad = draw(spec.heading_offset_rad, kHeadingOffset, 0.0);
     const Vec2 left{-std::sin(k0.heading_rad), std::cos(k0.heading_rad)};
@@ -238,9 +248,6 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
     const Vec2 axle = point - sc.predictive.tracking.control_offset_m * unit(heading);
     sc.start.reference = StartSpec::Reference::kTrailer;
     sc.start.pose = {axle.x, axle.y, heading};
-    // Placed on the first segment's first point: a base that starts later on
-    // its path (start.segment) starts there no more.
-    sc.start.segment = 0;
   }
   const double steady = steady_state_articulation(g, body_curvature0);
   if (spec.articulation_rad)

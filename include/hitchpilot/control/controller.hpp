@@ -100,7 +100,9 @@ class Controller {
   /// ("segment: ...") for an index past the path's last segment, before
   /// anything changes. Every shipped controller overrides it; the default,
   /// for a controller that can only start at the beginning, is reset(m) for
-  /// segment 0 and refuses any other with std::invalid_argument.
+  /// segment 0 and refuses any other with std::invalid_argument. (A class
+  /// that overrides only reset(m) hides this overload from its own callers:
+  /// `using Controller::reset;` brings it back.)
   virtual void reset(const Measurement& m, std::size_t segment);
   virtual Command step(const Measurement& m) noexcept = 0;
 };
