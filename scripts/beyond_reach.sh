@@ -64,13 +64,30 @@ PY
   examine 2 dynamic 132 "as drawn" ""
   examine 2 dynamic 132 "60 s longer" "s['duration'] += 60"
   echo
-  echo "Case 39 misses its end for a reason that is not the plant's, the noise's or the delays': its quarter"
-  echo "turn of 7.0 m radius (0.173 1/m at its sharpest on the spline), followed by 12.5 m of straight, is"
-  echo "beyond what the rig follows at the controller's articulation limit. That limit"
-  echo "(\`max_desired_articulation\`, 0.273 rad here, from the reverse reserve) holds a trailer radius of"
-  echo "14.0 m (0.0714 1/m), and the final straight is too short to come back from the wider turn."
-  echo "\`hitchpilot validate\` warns about that curvature, and \`hitchpilot params\` shows the plan leaving the"
-  echo "path by up to 1.85 m. A higher limit reaches the end, at the cost of the margin reversing keeps against"
+  # The case's figures, read from its file and from what `validate` and
+  # `params` print for it.
+  build/beyond_reach 150 2 dynamic --case 39 >"$work/case39.json"
+  build/hitchpilot validate "$work/case39.json" >"$work/validate.txt" 2>&1 || true
+  build/hitchpilot params "$work/case39.json" >"$work/params.txt" 2>&1
+  python3 - "$work/case39.json" "$work/validate.txt" "$work/params.txt" <<'PY'
+import json, math, re, sys
+s = json.load(open(sys.argv[1]))
+validate, params = open(sys.argv[2]).read(), open(sys.argv[3]).read()
+k = s["path"][0]["knots"]  # straight, quarter turn, straight
+radius = abs(k[2][1] - k[1][1])
+straight = math.hypot(k[3][0] - k[2][0], k[3][1] - k[2][1])
+m = re.search(r"curvature ([0-9.]+) 1/m at s = [0-9.]+ m exceeds the ([0-9.]+) 1/m", validate)
+sharpest, held = float(m.group(1)), float(m.group(2))
+limit = float(re.search(r"max_desired_articulation\s+([0-9.]+) rad", params).group(1))
+offset_m = float(re.search(r"beyond reach: planned offset rms [0-9.]+ mm, max ([0-9.]+) mm", params).group(1)) / 1000
+print(f"Case 39 misses its end for a reason that is not the plant's, the noise's or the delays': its quarter\n"
+      f"turn of {radius:.1f} m radius ({sharpest:.3f} 1/m at its sharpest on the spline), followed by {straight:.1f} m of straight, is\n"
+      f"beyond what the rig follows at the controller's articulation limit. That limit\n"
+      f"(`max_desired_articulation`, {limit:.3f} rad here, from the reverse reserve) holds a trailer radius of\n"
+      f"{1 / held:.1f} m ({held:.4f} 1/m), and the final straight is too short to come back from the wider turn.\n"
+      f"`hitchpilot validate` warns about that curvature, and `hitchpilot params` shows the plan leaving the\n"
+      f"path by up to {offset_m:.2f} m. A higher limit reaches the end, at the cost of the margin reversing keeps against")
+PY
   echo "a jackknife. Case 132 misses its end by its duration only: two corrections and two end retries used up"
   echo "the drawn duration while it crept the last centimetres toward the end."
   echo

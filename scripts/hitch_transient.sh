@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 scripts/build.sh --target hitchpilot_cli >/dev/null
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "Made by \`scripts/hitch_transient.sh\`, $(date -u +%Y-%m-%d); lateral rms (mm), corrections; kinematic plant, one approach (end_retries 0), no plan from the start."
+echo "Made by \`scripts/hitch_transient.sh\`, $(date -u +%Y-%m-%d), on $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); lateral rms (mm), corrections; kinematic plant, one approach (end_retries 0), no plan from the start."
 echo
 echo "| scenario | hitch offset (m) | hitch transient (the default) | \`hitch_transient: false\` |"
 echo "|---|---|---|---|"
