@@ -207,7 +207,9 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
 
   if (random_paths) {
     SampleRng path_rng = rng(kPath);
-    sc.path = random_feasible_path(g, spec.random_paths, path_rng).segments;
+    RandomPath drawn = random_feasible_path(g, spec.random_paths, path_rng);
+    sc.path = std::move(drawn.segments);
+    out.path_attempts = drawn.attempts;
   }
   // An offset start is placed on the first segment's first point (below),
   // so on segment 0 even where the base starts later on its path

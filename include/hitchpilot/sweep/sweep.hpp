@@ -183,6 +183,8 @@ struct SweepSample {
   Scenario scenario;
   int segments = 0, cusps = 0;
   double path_length_m = 0.0;
+  /// Curvature drafts the random path took (RandomPath::attempts); 0 for a base scenario's path.
+  int path_attempts = 0;
   double lateral_offset_m = 0.0, heading_offset_rad = 0.0;  ///< As drawn (0 when absent).
   double disturbance_t_s = 0.0, push_m = 0.0, kick_rad = 0.0;  ///< 0 when none.
 };
