@@ -76,7 +76,7 @@ validate, params = open(sys.argv[2]).read(), open(sys.argv[3]).read()
 k = s["path"][0]["knots"]  # straight, quarter turn, straight
 radius = abs(k[2][1] - k[1][1])
 straight = math.hypot(k[3][0] - k[2][0], k[3][1] - k[2][1])
-m = re.search(r"curvature ([0-9.]+) 1/m at s = [0-9.]+ m exceeds the ([0-9.]+) 1/m", validate)
+m = re.search(r"curvature ([0-9.]+) 1/m at s = [0-9.]+ m exceeds the ([0-9.]+) 1/m the controller holds", validate)
 sharpest, held = float(m.group(1)), float(m.group(2))
 limit = float(re.search(r"max_desired_articulation\s+([0-9.]+) rad", params).group(1))
 offset_m = float(re.search(r"beyond reach: planned offset rms [0-9.]+ mm, max ([0-9.]+) mm", params).group(1)) / 1000

@@ -31,6 +31,9 @@ PY
   build/hitchpilot run "$f" --controller lombard2026 --out "$tmp/$name-lombard" -q
   build/hitchpilot run "$f" --controller nmpc --out "$tmp/$name-nmpc" -q
   build/hitchpilot run "$tmp/$name-half.json" --controller nmpc --out "$tmp/$name-half" -q
-  l=$(rms "$tmp/$name-lombard") n=$(rms "$tmp/$name-nmpc") h=$(rms "$tmp/$name-half")
-  echo "| $name | $l | $n | $h | $(python3 -c "print('%.2f' % ($l / $h))") |"
+  l=$(rms "$tmp/$name-lombard")
+  n=$(rms "$tmp/$name-nmpc")
+  h=$(rms "$tmp/$name-half")
+  ratio=$(python3 -c "print('%.2f' % ($l / $h))")
+  echo "| $name | $l | $n | $h | $ratio |"
 done

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # docs/plants.md's open-loop tables: the dynamic and the MuJoCo plant against
-# the kinematic one under the same commands (tools/plant_gaps.cpp; about a
-# minute, MuJoCo's cases most of it).
+# the kinematic one under the same commands (tools/plant_gaps.cpp; a few
+# seconds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh --target plant_gaps >/dev/null

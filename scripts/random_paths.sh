@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# docs/sweep.md's figures on the random path generator ("Random paths"):
+# docs/sweep.md's figures on the random path generator ("The random path generator and its curvature bound"):
 # the tightest radii it allows and the drafts the kinematic-1000 sweep's
 # paths took (tools/random_paths.cpp; a few seconds).
 set -euo pipefail

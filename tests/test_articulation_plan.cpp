@@ -314,6 +314,32 @@ TEST(ArticulationPlan, AStartFarBehindTheSegmentIsNotJoinedAlongAPlan) {
   EXPECT_NEAR(a.offset_at(-20.0).offset_m, 0.3, 1e-6);
 }
 
+TEST(ArticulationPlan, AStartTheFirstStepCallsLostIsNotPlanned) {
+  // circle-forward's start moved across its path, to just inside and just
+  // beyond lost_path (10 m): inside, the join is planned; beyond, the first
+  // step stops with kLostPath, so reset() plans nothing (a solve from there
+  // failed after its iteration limit, seconds on this 157 m circle).
+  Scenario sc = shipped("circle-forward");
+  const Path path(sc.path);
+  const double lost_m = sc.predictive.tracking.lost_path_m;
+  for (const double off_m : {lost_m - 1.0, lost_m + 1.0}) {
+    SCOPED_TRACE(off_m);
+    sc.start.pose = {0.0, -off_m, 0.0};  // the circle: its first point the origin, heading +x, centre (0, 20)
+    const Projection at = start_projection(sc, path);
+    ASSERT_NEAR(std::abs(at.lateral_error_m), off_m, 0.05);
+    const ResetController c = reset_on_start(sc, path);
+    ASSERT_NE(c.controller, nullptr);
+    const Command first = c.controller->step(start_measurement(sc));
+    if (off_m < lost_m) {
+      EXPECT_NE(c.controller->start_plan(), nullptr);
+      EXPECT_EQ(first.status, ControlStatus::kOk);
+    } else {
+      EXPECT_EQ(c.controller->start_plan(), nullptr);
+      EXPECT_EQ(first.status, ControlStatus::kLostPath);
+    }
+  }
+}
+
 TEST(ArticulationPlan, NoStartPlanOnThePath) {
   const Scenario sc = shipped("docking");
   const Path path(sc.path);

@@ -210,6 +210,10 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   // Farther behind the segment than its own length, the approach is not a
   // join of this segment: the law brings the vehicle there.
   if (at.s_m < -progress.segment().length_m()) return;
+  // The first step stops there (kLostPath): no join to plan. A solve from
+  // that far off would only fail, after up to its iteration limit (seconds
+  // for a long path).
+  if (lost(at)) return;
   const AnticipatedCurvature& profile = anticipation_[start_segment_];
   const AnticipatedCurvature::PlannedOffset planned = profile.offset_at(at.s_m);
   // Numerically on the profile already: a new plan would change nothing.

@@ -291,8 +291,7 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
     return safe_stop(ControlStatus::kNumericalFailure, m);
   // Lost: too far across the path, or too far before its start or past its
   // end along the straight extensions.
-  if (std::abs(p.lateral_error_m) > params_.lost_path_m || std::abs(p.cursor.beyond_m) > params_.lost_path_m)
-    return safe_stop(ControlStatus::kLostPath, m);
+  if (lost(p)) return safe_stop(ControlStatus::kLostPath, m);
 
   const bool standing = std::abs(m.speed_mps) <
                         (settling_ ? std::max(kSettleExitSpeedMps, params_.stopped_speed_mps) : params_.stopped_speed_mps);

@@ -4,6 +4,7 @@
 // profile and the safe stops. Concrete controllers supply steer().
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -149,6 +150,12 @@ class TrackingController : public Controller {
 
   Pose2 control_point(const VehicleState& s) const {
     return trailer_point_pose(g_, s, params_.control_offset_m);
+  }
+  /// Whether step() stops with kLostPath at this projection of the control
+  /// point: too far across the path (lost_path), or as far before its start
+  /// or past its end along the straight extensions.
+  bool lost(const Projection& p) const {
+    return std::abs(p.lateral_error_m) > params_.lost_path_m || std::abs(p.cursor.beyond_m) > params_.lost_path_m;
   }
 
  private:
