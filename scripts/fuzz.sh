@@ -5,7 +5,7 @@
 # sanitizer suite's tree, build-san/ (scripts/sanitize.sh): after that script
 # has run, nothing is compiled here.
 #   FUZZ_SECONDS   time per target (default 60)
-# Seeds: scenarios/*.json, tests/hostile/* and fuzz/regressions/* (inputs
+# Seeds: scenarios/*.json, tests/hostile/* and fuzz/regressions/*.json (inputs
 # the fuzzer once failed on, kept once mended); the corpus grows in
 # build-san/corpus/TARGET (kept between runs). A failing input is kept as
 # build-san/artifacts/TARGET/crash-* (or leak-*, timeout-*, oom-*): reproduce
@@ -23,7 +23,7 @@ status=0
 for target in "${targets[@]}"; do
   corpus="$build/corpus/$target" artifacts="$build/artifacts/$target"
   mkdir -p "$corpus" "$artifacts"
-  cp -n scenarios/*.json tests/hostile/* fuzz/regressions/* "$corpus/" 2>/dev/null || true
+  cp -n scenarios/*.json tests/hostile/* fuzz/regressions/*.json "$corpus/" 2>/dev/null || true
   echo "fuzzing $target for ${seconds} s"
   # -timeout: one input taking over 10 s is a finding (parsing is bounded);
   # -rss_limit_mb: so is one needing over 2 GB.
