@@ -649,6 +649,10 @@ TEST(SweepFiles, ABaseStartingOnALaterSegmentKeepsItUnlessTheStartIsMoved) {
   EXPECT_EQ(moved.segments, 3);
   EXPECT_EQ(moved.cusps, 2);
   EXPECT_DOUBLE_EQ(moved.path_length_m, path.total_length_m());
+
+  // A base filled in code past its path is refused before any sample.
+  spec.scenarios[0].start.segment = 3;
+  EXPECT_EQ(spec.validate(), "scenarios[0].start.segment: past the path's last segment");
   EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(in, moved, "lombard2026", "kinematic"), "w.json").start.segment,
             0u);
 }

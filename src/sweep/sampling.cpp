@@ -151,6 +151,10 @@ std::string SweepSpec::validate() const {
     for (const Scenario& s : scenarios) l2 = std::min(l2, shortest(s));
     if (!(largest < l2)) return "vehicle.hitch_offset: |hitch_offset| must stay below the shortest trailer_wheelbase";
   }
+  // A base filled in code is not checked by the scenario reader.
+  for (std::size_t i = 0; i < scenarios.size(); ++i)
+    if (scenarios[i].path.empty() || scenarios[i].start.segment >= scenarios[i].path.size())
+      return "scenarios[" + std::to_string(i) + "].start.segment: past the path's last segment";
   if (scenarios.empty()) {
     const RandomPathSpec& r = random_paths;
     if (r.min_segments < 1 || r.max_segments < r.min_segments || r.max_segments > 10)
