@@ -304,9 +304,9 @@ Path::Path(const std::vector<SegmentSpec>& specs) {
   }
 }
 
-double Path::total_length_m() const {
+double Path::total_length_m(std::size_t from) const {
   double sum = 0.0;
-  for (const auto& s : segments_) sum += s.length_m();
+  for (std::size_t i = from; i < segments_.size(); ++i) sum += segments_[i].length_m();
   return sum;
 }
 

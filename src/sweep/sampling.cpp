@@ -227,8 +227,7 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
   out.segments = static_cast<int>(sc.path.size() - first);
   for (std::size_t j = first + 1; j < sc.path.size(); ++j)
     if (sc.path[j].direction != sc.path[j - 1].direction) ++out.cusps;
-  out.path_length_m = 0.0;
-  for (std::size_t j = first; j < path.segment_count(); ++j) out.path_length_m += path.segment(j).length_m();
+  out.path_length_m = path.total_length_m(first);
 
   // Speed, and what the scenario reader derives from it: the controller's
   // cruise speed and a creep speed no faster than the cruise.

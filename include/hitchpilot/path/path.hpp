@@ -128,7 +128,8 @@ class Path {
 
   std::size_t segment_count() const { return segments_.size(); }
   const PathSegment& segment(std::size_t i) const { return segments_.at(i); }
-  double total_length_m() const;
+  /// Sum of the segments' lengths from segment `from` (0: the whole path) to the end.
+  double total_length_m(std::size_t from = 0) const;
 
  private:
   std::vector<PathSegment> segments_;
