@@ -4,6 +4,7 @@
 // throughout (with its articulation plans on one input in eight). Anything else than a ScenarioError escaping, a sanitizer report
 // or a non-finite value is a finding.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -49,6 +50,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // run them on one input in eight, chosen by the input itself so that a
   // finding replays, and keep the parser's throughput for the rest.
   if (size % 8 != 0) sc.predictive.plan_beyond_reach = false;
+  // A failing plan runs to its iteration limit, and a file may raise it to
+  // 1000: seconds under the sanitizers, a timeout rather than a finding.
+  sc.predictive.plan_max_iterations = std::min(sc.predictive.plan_max_iterations, PredictiveParams{}.plan_max_iterations);
   const RunResult run = run_scenario(sc, "lombard2026", "kinematic");
   for (const TraceRow& row : run.trace) {
     require(std::isfinite(row.steer_command_rad) && std::isfinite(row.speed_command_mps), "non-finite command");

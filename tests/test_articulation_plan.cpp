@@ -340,6 +340,84 @@ TEST(ArticulationPlan, AStartTheFirstStepCallsLostIsNotPlanned) {
   }
 }
 
+TEST(ArticulationPlan, ResetReportsWhyItPlannedTheJoinOrNot) {
+  // docking reverses from (0, 0) toward -x: every check of reset() in turn,
+  // from starts that reach it and no earlier one.
+  const Scenario docking = shipped("docking");
+  const Path path(docking.path);
+  ASSERT_GT(path.segment(0).length_m(), docking.predictive.tracking.lost_path_m);
+  struct Case {
+    const char* what;
+    void (*edit)(Scenario&);
+    StartPlanOutcome outcome;
+  };
+  const Case cases[] = {
+      {"on the path", [](Scenario&) {}, StartPlanOutcome::kOnProfile},
+      {"0.5 m off", [](Scenario& s) { s.start.pose.y_m = 0.5; }, StartPlanOutcome::kPlanned},
+      {"0.5 m off, no join planned",
+       [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.plan_from_start = false; }, StartPlanOutcome::kDisabled},
+      {"turned 1.25 rad", [](Scenario& s) { s.start.pose.heading_rad = 1.25; }, StartPlanOutcome::kOutsideModel},
+      {"articulated 0.9 rad", [](Scenario& s) { s.start.articulation_rad = 0.9; }, StartPlanOutcome::kOutsideModel},
+      // Reversing toward -x, +x is behind the start: 100 m is more than the segment.
+      {"100 m behind", [](Scenario& s) { s.start.pose.x_m = 100.0; }, StartPlanOutcome::kBehindSegment},
+      {"12 m off", [](Scenario& s) { s.start.pose.y_m = 12.0; }, StartPlanOutcome::kLost},
+      // The join needs more than 3 iterations (16 to 27 on kinematic-1000's starts).
+      {"0.5 m off, 3 iterations",
+       [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.plan_max_iterations = 3; },
+       StartPlanOutcome::kSolverFailed},
+  };
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.what);
+    Scenario sc = docking;
+    k.edit(sc);
+    const ResetController c = reset_on_start(sc, path);
+    ASSERT_NE(c.controller, nullptr);
+    const StartPlanReport& r = c.controller->start_plan_report();
+    EXPECT_EQ(r.outcome, k.outcome) << to_string(r.outcome);
+    const bool solved_or_tried = k.outcome == StartPlanOutcome::kPlanned || k.outcome == StartPlanOutcome::kSolverFailed;
+    EXPECT_EQ(c.controller->start_plan() != nullptr, k.outcome == StartPlanOutcome::kPlanned);
+    if (k.outcome == StartPlanOutcome::kPlanned) {
+      EXPECT_EQ(r.iterations, c.controller->start_plan()->plan_summary().iterations);
+      EXPECT_GT(r.iterations, 3);
+      EXPECT_LE(r.iterations, sc.predictive.plan_max_iterations);
+    }
+    // A failed solve still says what it cost: all of its iterations.
+    if (k.outcome == StartPlanOutcome::kSolverFailed) EXPECT_EQ(r.iterations, 3);
+    if (solved_or_tried) {
+      EXPECT_GT(r.solve_time_ms, 0.0);
+    } else {
+      EXPECT_EQ(r.iterations, 0);
+      EXPECT_EQ(r.solve_time_ms, 0.0);
+    }
+    // The limit holds for the plan made when the controller is built too:
+    // docking's turn is beyond reach, planned at the default and not in 3.
+    const AnticipatedCurvature* beyond = c.controller->anticipation(0);
+    ASSERT_NE(beyond, nullptr);
+    EXPECT_EQ(beyond->planned(), sc.predictive.plan_max_iterations > 3);
+    EXPECT_EQ(beyond->plan_summary().solved, beyond->planned());
+    EXPECT_GT(beyond->plan_summary().iterations, 0);
+  }
+}
+
+TEST(ArticulationPlan, TheIterationLimitIsRefusedOutsideItsRange) {
+  const Scenario sc = shipped("docking");
+  const Path path(sc.path);
+  for (const int bad : {0, -1, PredictiveParams::kMaxPlanIterations + 1}) {
+    SCOPED_TRACE(bad);
+    PredictiveParams p = predictive_params(sc);
+    p.plan_max_iterations = bad;
+    try {
+      PredictiveTrailerController c(sc.vehicle, path, p);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("articulation_plan_max_iterations"), std::string::npos) << e.what();
+    }
+  }
+  PredictiveParams edge = predictive_params(sc);
+  edge.plan_max_iterations = PredictiveParams::kMaxPlanIterations;
+  EXPECT_NO_THROW(PredictiveTrailerController(sc.vehicle, path, edge));
+}
+
 TEST(ArticulationPlan, NoStartPlanOnThePath) {
   const Scenario sc = shipped("docking");
   const Path path(sc.path);

@@ -225,6 +225,28 @@ TEST(Cli, ParamsPrintsTheNmpcParametersTheScenarioGives) {
   EXPECT_NE(run_cli({"params", plain.string(), "--nmpc"}, tmp.path()).out.find("nmpc (peer)"), std::string::npos);
 }
 
+TEST(Cli, ParamsSaysWhyTheStartIsNotPlanned) {
+  TempDir tmp;
+  const fs::path planned = write_file(tmp.path(), "planned.json", kGoodScenario);
+  const fs::path turned = write_file(tmp.path(), "turned.json",
+                                     with(kGoodScenario, "[0, 0.1, 0]", "[0, 0.1, 1.3]"));
+  const fs::path capped = write_file(
+      tmp.path(), "capped.json",
+      with(kGoodScenario, "\"duration\": 10.0",
+           "\"duration\": 10.0, \"controller\": {\"articulation_plan_max_iterations\": 2}"));
+  const CliResult a = run_cli({"params", planned.string()}, tmp.path());
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_NE(a.out.find("joining from the start"), std::string::npos) << a.out;
+  const CliResult b = run_cli({"params", turned.string()}, tmp.path());
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_NE(b.out.find("start plan, path[0]: none, the start is outside the plan's model"), std::string::npos)
+      << b.out;
+  const CliResult c = run_cli({"params", capped.string()}, tmp.path());
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_NE(c.out.find("start plan, path[0]: none, the solve failed (2 IPOPT iterations"), std::string::npos)
+      << c.out;
+}
+
 TEST(Cli, BadNmpcParameterExitsTwoNamingItAndCreatesNoOutput) {
   TempDir tmp;
   const fs::path scenario = write_file(

@@ -208,6 +208,15 @@ TEST(ScenarioIo, OptionalFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(sc.kinematic.max_accel_mps2, 0.8);
 }
 
+TEST(ScenarioIo, ThePlansIterationLimitMapsOntoTheScenario) {
+  EXPECT_EQ(parse(minimal()).predictive.plan_max_iterations, 200);
+  for (const int n : {1, 50, 1000}) {
+    json j = minimal();
+    j["controller"] = {{"articulation_plan_max_iterations", n}};
+    EXPECT_EQ(parse(j).predictive.plan_max_iterations, n);
+  }
+}
+
 TEST(ScenarioIo, ThePlanSteeringFeedForwardMapsOntoTheScenario) {
   // Empty by default (resolved by the control point); given, either way.
   const hitchpilot::Scenario none = parse(minimal());
@@ -599,6 +608,16 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.articulation_plan_rate_share"},
       {"plan_rate_share_not_number", [](json& j) { j["controller"] = {{"articulation_plan_rate_share", "half"}}; },
        "controller.articulation_plan_rate_share"},
+      {"plan_iterations_zero", [](json& j) { j["controller"] = {{"articulation_plan_max_iterations", 0}}; },
+       "controller.articulation_plan_max_iterations"},
+      {"plan_iterations_above_1000", [](json& j) { j["controller"] = {{"articulation_plan_max_iterations", 1001}}; },
+       "controller.articulation_plan_max_iterations"},
+      {"plan_iterations_fraction", [](json& j) { j["controller"] = {{"articulation_plan_max_iterations", 20.5}}; },
+       "controller.articulation_plan_max_iterations"},
+      {"plan_iterations_huge", [](json& j) { j["controller"] = {{"articulation_plan_max_iterations", 1e12}}; },
+       "controller.articulation_plan_max_iterations"},
+      {"plan_iterations_not_number", [](json& j) { j["controller"] = {{"articulation_plan_max_iterations", "50"}}; },
+       "controller.articulation_plan_max_iterations"},
       {"plan_feed_forward_off_axle",
        [](json& j) {
          j["controller"] = {{"articulation_plan_feed_forward", true}};

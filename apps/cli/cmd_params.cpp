@@ -97,6 +97,15 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     c.reset(start, sc.start.segment);
     if (const hitchpilot::AnticipatedCurvature* a = c.start_plan())
       print_plan("start plan", c.start_segment(), "                joining from the start", *a, sc.speed_mps);
+    else if (const hitchpilot::StartPlanReport& why = c.start_plan_report();
+             why.outcome == hitchpilot::StartPlanOutcome::kSolverFailed)
+      std::printf("  start plan, path[%zu]: none, the solve failed (%d IPOPT iterations, %.0f ms); the segment's "
+                  "profile stays\n",
+                  c.start_segment(), why.iterations, why.solve_time_ms);
+    else if (why.outcome != hitchpilot::StartPlanOutcome::kDisabled &&
+             why.outcome != hitchpilot::StartPlanOutcome::kOnProfile)
+      std::printf("  start plan, path[%zu]: none, the start is %s\n", c.start_segment(),
+                  std::string(hitchpilot::to_string(why.outcome)).c_str());
     if (nmpc || sc.controller == "nmpc") {
       // The NMPC's derived parameters are checked only for a file that runs
       // it: check them as `run --controller nmpc` would before printing.

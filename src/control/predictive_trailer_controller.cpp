@@ -108,6 +108,8 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   if (!r.plan_steering_feed_forward) r.plan_steering_feed_forward = r.tracking.control_offset_m == 0.0;
   require(std::isfinite(r.plan_steer_rate_share) && r.plan_steer_rate_share > 0.0 && r.plan_steer_rate_share <= 1.0,
           "articulation_plan_rate_share", "must be in (0, 1]");
+  require(r.plan_max_iterations >= 1 && r.plan_max_iterations <= PredictiveParams::kMaxPlanIterations, "articulation_plan_max_iterations",
+          ("must be a whole number in [1, " + std::to_string(PredictiveParams::kMaxPlanIterations) + "]").c_str());
   // The feed-forward hands the plan's steering to the actuator: it must be
   // one the actuator can drive (unbounded, it was worse: docs/controller.md).
   if (*r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
@@ -153,7 +155,7 @@ PredictiveTrailerController::PredictiveTrailerController(const VehicleGeometry& 
       anticipation_.emplace_back(g, tracked.segment(i), *p_.max_desired_articulation_rad, p_.anticipation,
                                  p_.hitch_transient, p_.plan_beyond_reach,
                                  p_.plan_steer_rate_limit ? p_.tracking.speed.cruise_mps : 0.0, nullptr,
-                                 p_.plan_steer_rate_share);
+                                 p_.plan_steer_rate_share, p_.plan_max_iterations);
       if (*p_.plan_steering_feed_forward)
         plan_steer_defect_rad_.push_back(plan_steer_defect(anticipation_.back(), tracked.segment(i)));
     }
@@ -198,38 +200,68 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   correcting_ = false;
   start_plan_.reset();
   start_segment_ = progress.segment_index();
-  if (!p_.plan_from_start || !p_.plan_beyond_reach || p_.anticipation <= 0.0 || anticipation_.empty()) return;
+  start_report_ = {start_plan_outcome(m, progress), 0, 0.0};
+  if (start_report_.outcome != StartPlanOutcome::kPlanned) return;
+  const Projection& at = progress.projection();
+  // Bounded by the steering rate, unlike the beyond-reach plan: the join
+  // starts at once, and an unbounded join is a bang-bang the actuator lags
+  // (docs/controller.md, "Joining from the start"). Its first curvature is
+  // free, not the measured steering's.
+  const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, m.state.articulation_rad};
+  start_plan_.emplace(geometry(), progress.segment(), *p_.max_desired_articulation_rad, p_.anticipation,
+                      p_.hitch_transient, true, p_.tracking.speed.cruise_mps, &start, 1.0, p_.plan_max_iterations);
+  const AnticipatedCurvature::PlanSummary& solve = start_plan_->plan_summary();
+  start_report_.iterations = solve.iterations;
+  start_report_.solve_time_ms = solve.solve_time_ms;
+  // IPOPT failed: the profile built with the controller stays.
+  if (!start_plan_->planned()) {
+    start_report_.outcome = StartPlanOutcome::kSolverFailed;
+    start_plan_.reset();
+  }
+}
+
+StartPlanOutcome PredictiveTrailerController::start_plan_outcome(const Measurement& m,
+                                                                 const PathProgress& progress) const {
+  if (!p_.plan_from_start || !p_.plan_beyond_reach || p_.anticipation <= 0.0 || anticipation_.empty())
+    return StartPlanOutcome::kDisabled;
   const Projection& at = progress.projection();
   const double phi = m.state.articulation_rad;
   if (!std::isfinite(at.s_m) || !std::isfinite(at.lateral_error_m) || !std::isfinite(at.heading_error_rad) ||
       !std::isfinite(phi))
-    return;
+    return StartPlanOutcome::kNotFinite;
   // Beyond what the plan models (its articulation limit, a heading across
   // the path): the lateral law and the correction maneuver take it from there.
-  if (std::abs(phi) > *p_.max_desired_articulation_rad || std::abs(at.heading_error_rad) >= kPlanMaxHeadingRad) return;
+  if (std::abs(phi) > *p_.max_desired_articulation_rad || std::abs(at.heading_error_rad) >= kPlanMaxHeadingRad)
+    return StartPlanOutcome::kOutsideModel;
   // Farther behind the segment than its own length, the approach is not a
   // join of this segment: the law brings the vehicle there.
-  if (at.s_m < -progress.segment().length_m()) return;
+  if (at.s_m < -progress.segment().length_m()) return StartPlanOutcome::kBehindSegment;
   // The first step stops there (kLostPath): no join to plan. A solve from
   // that far off would only fail, after up to its iteration limit (seconds
   // for a long path).
-  if (lost(at)) return;
+  if (lost(at)) return StartPlanOutcome::kLost;
   const AnticipatedCurvature& profile = anticipation_[start_segment_];
   const AnticipatedCurvature::PlannedOffset planned = profile.offset_at(at.s_m);
   // Numerically on the profile already: a new plan would change nothing.
   if (std::abs(at.lateral_error_m - planned.offset_m) < kStartOnPlanM &&
       std::abs(at.heading_error_rad - planned.heading_rad) < kStartOnPlanRad &&
       std::abs(phi - profile.articulation_at(at.s_m)) < kStartOnPlanRad)
-    return;
-  // Bounded by the steering rate, unlike the beyond-reach plan: the join
-  // starts at once, and an unbounded join is a bang-bang the actuator lags
-  // (docs/controller.md, "Joining from the start"). Its first curvature is
-  // free, not the measured steering's.
-  const PlanStart start{at.s_m, at.lateral_error_m, at.heading_error_rad, phi};
-  start_plan_.emplace(geometry(), progress.segment(), *p_.max_desired_articulation_rad, p_.anticipation,
-                      p_.hitch_transient, true, p_.tracking.speed.cruise_mps, &start);
-  // IPOPT failed: the profile built with the controller stays.
-  if (!start_plan_->planned()) start_plan_.reset();
+    return StartPlanOutcome::kOnProfile;
+  return StartPlanOutcome::kPlanned;
+}
+
+std::string_view to_string(StartPlanOutcome o) {
+  switch (o) {
+    case StartPlanOutcome::kDisabled: return "disabled";
+    case StartPlanOutcome::kNotFinite: return "not finite";
+    case StartPlanOutcome::kOutsideModel: return "outside the plan's model";
+    case StartPlanOutcome::kBehindSegment: return "behind the segment";
+    case StartPlanOutcome::kLost: return "beyond lost_path";
+    case StartPlanOutcome::kOnProfile: return "on the profile";
+    case StartPlanOutcome::kPlanned: return "planned";
+    case StartPlanOutcome::kSolverFailed: return "solver failed";
+  }
+  return "unknown";
 }
 
 TrackingController::SteeringDecision PredictiveTrailerController::steer(const Measurement& m,

@@ -551,7 +551,7 @@ class ScenarioParser {
                           "hitch_gain", "max_reference_articulation", "anticipation", "hitch_transient", "articulation_plan", "articulation_plan_rate_limit",
                           "articulation_plan_from_start", "feed_forward_lead",
                           "articulation_plan_feed_forward", "articulation_plan_rate_share",
-                          "prediction_integrator",
+                          "articulation_plan_max_iterations", "prediction_integrator",
                           "overshoot_tolerance", "end_settle", "end_retries", "end_tolerance",
                           "retry_distance", "measurement_filter_gain", "latency_compensation", "nmpc"});
     if (const json* n = r.optional("name")) set_name(string(*n, "controller.name"), "controller.name");
@@ -582,6 +582,8 @@ class ScenarioParser {
       p.plan_steer_rate_limit = boolean(*v, "controller.articulation_plan_rate_limit");
     if (const json* v = r.optional("articulation_plan_rate_share"))
       p.plan_steer_rate_share = number(*v, "controller.articulation_plan_rate_share");
+    if (const json* v = r.optional("articulation_plan_max_iterations"))
+      p.plan_max_iterations = integer(*v, "controller.articulation_plan_max_iterations");
     if (const json* v = r.optional("articulation_plan_from_start"))
       p.plan_from_start = boolean(*v, "controller.articulation_plan_from_start");
     if (const json* v = r.optional("feed_forward_lead"))

@@ -74,11 +74,13 @@ ArticulationRates max_articulation_rates(const VehicleGeometry& g, double phi, d
 AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment,
                                            double limit_rad, double rate_fraction, bool hitch_transient,
                                            bool plan_beyond_reach, double cruise_speed_mps,
-                                           const PlanStart* start, double rate_share) {
+                                           const PlanStart* start, double rate_share,
+                                           int plan_max_iterations) {
   if (!(rate_fraction >= 0.0 && rate_fraction <= 1.0))
     throw std::invalid_argument("anticipation: must be in [0, 1]");
   if (!(rate_share > 0.0 && rate_share <= 1.0))
     throw std::invalid_argument("articulation_plan_rate_share: must be in (0, 1]");
+  if (plan_max_iterations < 1) throw std::invalid_argument("articulation_plan_max_iterations: must be >= 1");
   if (!(limit_rad > 0.0)) throw std::invalid_argument("anticipation: articulation limit must be > 0");
   const double length = segment.length_m();
   // A start behind the segment (on the straight extension before it) is
@@ -140,6 +142,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   std::vector<double> path_curvature(n - first);
   for (std::size_t i = first; i < n; ++i) path_curvature[i - first] = gear * body_curvature[i];
   ArticulationPlanSettings ps;
+  ps.max_iterations = plan_max_iterations;
   ps.gear = gear;
   ps.limit_rad = limit_rad;
   ps.steer_fraction = rate_fraction;
@@ -157,6 +160,11 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   // travel (about the tractor's, to the trailer-speed factor cos phi + M k sin phi).
   if (cruise_speed_mps > 0.0) ps.max_steer_change_per_m = rate_share * g.max_steer_rate_radps / cruise_speed_mps;
   const ArticulationPlan plan = plan_articulation(g, path_curvature, step_m_, plan_step_m(g), ps);
+  // Kept for a failed solve too: what a failure cost is what a caller
+  // bounding reset() needs to know.
+  plan_summary_.iterations = plan.iterations;
+  plan_summary_.solve_time_ms = plan.solve_time_ms;
+  plan_summary_.solved = plan.solved;
   if (!plan.solved) return;
   double sum_sq = 0.0;
   for (double e : plan.offset_m) {
@@ -164,8 +172,6 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
     plan_summary_.offset_max_m = std::max(plan_summary_.offset_max_m, std::abs(e));
   }
   plan_summary_.offset_rms_m = std::sqrt(sum_sq / static_cast<double>(plan.offset_m.size()));
-  plan_summary_.iterations = plan.iterations;
-  plan_summary_.solve_time_ms = plan.solve_time_ms;
   for (std::size_t i = 0; i + 1 < plan.tractor_curvature_per_m.size(); ++i)
     plan_summary_.max_steer_change_per_m =
         std::max(plan_summary_.max_steer_change_per_m,

@@ -311,14 +311,15 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   if (app->Initialize("") != Ipopt::Solve_Succeeded) return out;
   Ipopt::SmartPtr<PlanTnlp> nlp = new PlanTnlp(g, s, std::move(k), h, std::move(guess));
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  // What the solve cost, whatever its outcome.
+  const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+  out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;
+  out.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
   if (!ok || !nlp->finalized) return out;
   for (double v : nlp->x)
     if (!std::isfinite(v)) return out;
-  const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
-  out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;
   out.solved = true;
-  out.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   out.step_m = h;
   out.articulation_rad.resize(nodes);
   out.offset_m.resize(nodes);

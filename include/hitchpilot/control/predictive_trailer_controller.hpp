@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "hitchpilot/control/prediction.hpp"
 #include "hitchpilot/control/tracking_controller.hpp"
@@ -82,11 +83,20 @@ struct PredictiveParams {
   /// (docs/controller.md, "Steering along the plan"). The join from the
   /// start is planned with the full rate, since it is not fed forward.
   double plan_steer_rate_share = 0.5;
+  /// IPOPT's iteration limit for every plan (beyond reach, when the
+  /// controller is built, and from the start, in reset()), in [1, 1000]: a
+  /// plan that needs more is not used. It bounds what a failing solve costs
+  /// (docs/controller.md, "What building and resetting cost", has it
+  /// measured), and a plan that converges within it is unchanged by it.
+  int plan_max_iterations = 200;
+  /// The most plan_max_iterations may be: seconds of a failing solve on a long segment.
+  static constexpr int kMaxPlanIterations = 1000;
   /// When reset() finds the vehicle off the path (or off the plan), make the
   /// plan of the segment it starts on (the first, or the one given to
   /// reset(m, segment)) from the measured state, so that the trailer joins
   /// the path along a feasible optimal approach rather than by the lateral
-  /// law alone. reset() then allocates and runs IPOPT (tens of ms). Needs
+  /// law alone. reset() then allocates and runs IPOPT (tens to hundreds of
+  /// ms; start_plan_report() tells what it did, plan_max_iterations bounds it). Needs
   /// plan_beyond_reach and anticipation > 0.
   bool plan_from_start = true;
   /// Algorithm 1 reads the anticipated feed-forward where each predicted
@@ -114,6 +124,28 @@ struct PredictiveParams {
   PredictiveParams resolved(const VehicleGeometry& g) const;
 };
 
+/// What reset() did about a join from the measured start (plan_from_start),
+/// in the order it checks; the last two made an IPOPT solve.
+enum class StartPlanOutcome {
+  kDisabled,       ///< plan_from_start, plan_beyond_reach or the anticipation is off
+  kNotFinite,      ///< the measurement or its projection is not finite
+  kOutsideModel,   ///< |articulation| above max_desired_articulation, or the heading error at kPlanMaxHeadingRad or more
+  kBehindSegment,  ///< farther behind the segment than its length: not a join of it
+  kLost,           ///< beyond lost_path: the first step stops with kLostPath
+  kOnProfile,      ///< within 1 mm and 1 mrad of the segment's profile: a plan would change nothing
+  kPlanned,        ///< solved: start_plan() holds it
+  kSolverFailed,   ///< IPOPT failed (within plan_max_iterations); the segment's own profile stays
+};
+std::string_view to_string(StartPlanOutcome o);
+
+/// The outcome of reset()'s start plan and the solve it made (iterations 0
+/// and time 0 for the outcomes before kPlanned).
+struct StartPlanReport {
+  StartPlanOutcome outcome = StartPlanOutcome::kDisabled;
+  int iterations = 0;
+  double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
+};
+
 class PredictiveTrailerController final : public TrackingController {
  public:
   PredictiveTrailerController(const VehicleGeometry& g, const Path& path, const PredictiveParams& params);
@@ -128,12 +160,17 @@ class PredictiveTrailerController final : public TrackingController {
   /// tracked segment start_segment() until the run leaves it; null if none.
   const AnticipatedCurvature* start_plan() const { return start_plan_ ? &*start_plan_ : nullptr; }
   std::size_t start_segment() const { return start_segment_; }
+  /// Why the last reset() did or did not plan a join, and what its solve
+  /// cost: a stack that bounds the time of a re-engagement reads it here.
+  const StartPlanReport& start_plan_report() const { return start_report_; }
 
  protected:
   SteeringDecision steer(const Measurement& m, const PathProgress& progress, double motion_sign) noexcept override;
   void on_reset(const Measurement& m, const PathProgress& progress) override;
 
  private:
+  /// The checks of on_reset() before a solve: kPlanned means "solve".
+  StartPlanOutcome start_plan_outcome(const Measurement& m, const PathProgress& progress) const;
   std::vector<double> plan_steer_defect(const AnticipatedCurvature& plan, const PathSegment& segment) const;
 
   PredictiveParams p_;
@@ -151,6 +188,7 @@ class PredictiveTrailerController final : public TrackingController {
   std::vector<AnticipatedCurvature> anticipation_;  ///< one per segment, or empty
   std::optional<AnticipatedCurvature> start_plan_;  ///< from the measured start, or empty
   std::size_t start_segment_ = 0;
+  StartPlanReport start_report_;
   bool correcting_ = false;
 };
 

@@ -95,10 +95,11 @@ class AnticipatedCurvature {
   /// null: the plan, if any, starts on the path at s = 0. Before start->s_m
   /// the tables hold the plan's first values. A start more than the
   /// segment's length behind it is planned as if that far behind.
+  /// plan_max_iterations >= 1: IPOPT's iteration limit for the plan.
   AnticipatedCurvature(const VehicleGeometry& g, const PathSegment& segment, double limit_rad,
                        double rate_fraction, bool hitch_transient = true, bool plan_beyond_reach = false,
                        double cruise_speed_mps = 0.0, const PlanStart* start = nullptr,
-                       double rate_share = 1.0);
+                       double rate_share = 1.0, int plan_max_iterations = 200);
   double curvature_at(double s_m) const;
   double articulation_at(double s_m) const;
   /// True when the profile is a plan with offsets from the path.
@@ -121,12 +122,14 @@ class AnticipatedCurvature {
   double origin_m() const { return origin_m_; }
   double step_m() const { return step_m_; }
   /// The plan's own deviation from the path over the segment (its grid),
-  /// and IPOPT's iterations; zeros unless planned().
+  /// zeros unless planned(); and the IPOPT solve, if one was made: its
+  /// iterations and time also when it failed (solved false, planned() false).
   struct PlanSummary {
     double offset_rms_m = 0.0;
     double offset_max_m = 0.0;
     double max_steer_change_per_m = 0.0;  ///< road-wheel angle, rad per metre of travel
-    int iterations = 0;
+    bool solved = false;  ///< a solve was made and converged (then planned())
+    int iterations = 0;   ///< 0: no solve was made
     double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
   };
   const PlanSummary& plan_summary() const { return plan_summary_; }

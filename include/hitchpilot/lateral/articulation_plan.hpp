@@ -52,8 +52,10 @@ struct ArticulationPlan {
   std::vector<double> offset_m;             ///< trailer axle's offset left of the travel direction
   std::vector<double> heading_offset_rad;   ///< trailer's travel heading minus the path's
   std::vector<double> tractor_curvature_per_m;
+  /// IPOPT's iterations, also of a failed solve (0 if IPOPT did not start).
   int iterations = 0;
-  double solve_time_ms = 0.0;  ///< wall clock of the whole solve (a diagnostic; not part of the result)
+  /// Wall clock of the whole solve, also of a failed one (a diagnostic; not part of the result).
+  double solve_time_ms = 0.0;
 };
 
 /// Plans the trailer axle's motion along a segment whose travel curvature
