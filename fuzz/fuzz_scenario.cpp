@@ -46,13 +46,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // A few control periods only: the point is the numbers, not the maneuver.
   sc.duration_s = std::min(sc.duration_s, 10.0 * sc.control_period_s);
   // The articulation plans (beyond reach, and the join from an off-path
-  // start, which nearly every input has) are IPOPT solves of tens of ms:
+  // start, which nearly every input has) are IPOPT solves of tens to hundreds of ms:
   // run them on one input in eight, chosen by the input itself so that a
   // finding replays, and keep the parser's throughput for the rest.
   if (size % 8 != 0) sc.predictive.plan_beyond_reach = false;
-  // A failing plan runs to its iteration limit, and a file may raise it to
-  // 1000: seconds under the sanitizers, a timeout rather than a finding.
-  sc.predictive.plan_max_iterations = std::min(sc.predictive.plan_max_iterations, PredictiveParams{}.plan_max_iterations);
+  // A failing plan runs to its iteration limit: at the default 200 up to a
+  // second natively, many under the sanitizers, a timeout rather than a
+  // finding. Converged joins take under 30 (docs/controller.md, "What
+  // building and resetting cost"), so at 50 the plans still converge and a
+  // failure costs a quarter.
+  sc.predictive.plan_max_iterations = std::min(sc.predictive.plan_max_iterations, 50);
   const RunResult run = run_scenario(sc, "lombard2026", "kinematic");
   for (const TraceRow& row : run.trace) {
     require(std::isfinite(row.steer_command_rad) && std::isfinite(row.speed_command_mps), "non-finite command");

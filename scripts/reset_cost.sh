@@ -2,7 +2,7 @@
 # docs/controller.md's figures on what building and resetting lombard2026
 # cost ("What building and resetting cost"): the join plans reset() makes on
 # the kinematic-1000 sweep's starts, as drawn and moved farther off
-# (tools/reset_cost.cpp; about 4 minutes). Timings are wall clock: run it
+# (tools/reset_cost.cpp; about 3 minutes). Timings are wall clock: run it
 # alone on the machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."

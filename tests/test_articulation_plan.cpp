@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -341,8 +342,8 @@ TEST(ArticulationPlan, AStartTheFirstStepCallsLostIsNotPlanned) {
 }
 
 TEST(ArticulationPlan, ResetReportsWhyItPlannedTheJoinOrNot) {
-  // docking reverses from (0, 0) toward -x: every check of reset() in turn,
-  // from starts that reach it and no earlier one.
+  // docking reverses from (0, 0) toward -x: every outcome of reset() but a
+  // non-finite start (below), from starts that reach its check and no earlier one.
   const Scenario docking = shipped("docking");
   const Path path(docking.path);
   ASSERT_GT(path.segment(0).length_m(), docking.predictive.tracking.lost_path_m);
@@ -356,12 +357,19 @@ TEST(ArticulationPlan, ResetReportsWhyItPlannedTheJoinOrNot) {
       {"0.5 m off", [](Scenario& s) { s.start.pose.y_m = 0.5; }, StartPlanOutcome::kPlanned},
       {"0.5 m off, no join planned",
        [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.plan_from_start = false; }, StartPlanOutcome::kDisabled},
+      {"0.5 m off, no plans",
+       [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.plan_beyond_reach = false; }, StartPlanOutcome::kDisabled},
+      {"0.5 m off, no anticipation",
+       [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.anticipation = 0.0; }, StartPlanOutcome::kDisabled},
       {"turned 1.25 rad", [](Scenario& s) { s.start.pose.heading_rad = 1.25; }, StartPlanOutcome::kOutsideModel},
       {"articulated 0.9 rad", [](Scenario& s) { s.start.articulation_rad = 0.9; }, StartPlanOutcome::kOutsideModel},
       // Reversing toward -x, +x is behind the start: 100 m is more than the segment.
       {"100 m behind", [](Scenario& s) { s.start.pose.x_m = 100.0; }, StartPlanOutcome::kBehindSegment},
       {"12 m off", [](Scenario& s) { s.start.pose.y_m = 12.0; }, StartPlanOutcome::kLost},
-      // The join needs more than 3 iterations (16 to 27 on kinematic-1000's starts).
+      // The dock at (-19, -25), reversing toward -y: 5 cm before it, 0.3 m aside.
+      {"at the end, 0.3 m off", [](Scenario& s) { s.start.pose = {-18.7, -24.95, 0.5 * kPi}; },
+       StartPlanOutcome::kNothingToPlan},
+      // The join needs more than 3 iterations (11 to 27 on kinematic-1000's starts: scripts/reset_cost.sh).
       {"0.5 m off, 3 iterations",
        [](Scenario& s) { s.start.pose.y_m = 0.5, s.predictive.plan_max_iterations = 3; },
        StartPlanOutcome::kSolverFailed},
@@ -379,7 +387,6 @@ TEST(ArticulationPlan, ResetReportsWhyItPlannedTheJoinOrNot) {
     if (k.outcome == StartPlanOutcome::kPlanned) {
       EXPECT_EQ(r.iterations, c.controller->start_plan()->plan_summary().iterations);
       EXPECT_GT(r.iterations, 3);
-      EXPECT_LE(r.iterations, sc.predictive.plan_max_iterations);
     }
     // A failed solve still says what it cost: all of its iterations.
     if (k.outcome == StartPlanOutcome::kSolverFailed) EXPECT_EQ(r.iterations, 3);
@@ -393,10 +400,59 @@ TEST(ArticulationPlan, ResetReportsWhyItPlannedTheJoinOrNot) {
     // docking's turn is beyond reach, planned at the default and not in 3.
     const AnticipatedCurvature* beyond = c.controller->anticipation(0);
     ASSERT_NE(beyond, nullptr);
+    if (!sc.predictive.plan_beyond_reach || sc.predictive.anticipation == 0.0) continue;
     EXPECT_EQ(beyond->planned(), sc.predictive.plan_max_iterations > 3);
     EXPECT_EQ(beyond->plan_summary().solved, beyond->planned());
+    EXPECT_TRUE(beyond->plan_summary().attempted);
     EXPECT_GT(beyond->plan_summary().iterations, 0);
   }
+}
+
+TEST(ArticulationPlan, TheReportFollowsTheLastReset) {
+  Scenario sc = shipped("docking");
+  const Path path(sc.path);
+  sc.start.pose.y_m = 0.5;
+  PredictiveTrailerController c(sc.vehicle, path, predictive_params(sc));
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kNotReset);
+  c.reset(start_measurement(sc));
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kPlanned);
+  Measurement bad = start_measurement(sc);
+  bad.state.articulation_rad = std::numeric_limits<double>::quiet_NaN();
+  c.reset(bad);
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kNotFinite);
+  EXPECT_EQ(c.start_plan_report().iterations, 0);
+  EXPECT_EQ(c.start_plan(), nullptr);
+  sc.start.pose.y_m = 0.0;
+  c.reset(start_measurement(sc));
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kOnProfile);
+}
+
+TEST(ArticulationPlan, AnIterationLimitAboveWhatAPlanTookLeavesItUnchanged) {
+  // IPOPT's iterates do not depend on max_iter: docking's turn planned at
+  // the default and at one more iteration than it took is the same plan.
+  const Scenario sc = shipped("docking");
+  const Path path(sc.path);
+  const PredictiveParams p = predictive_params(sc).resolved(sc.vehicle);
+  auto plan = [&](int limit) {
+    return AnticipatedCurvature(sc.vehicle, path.segment(0), *p.max_desired_articulation_rad, p.anticipation,
+                                p.hitch_transient, true, p.tracking.speed.cruise_mps, nullptr, p.plan_steer_rate_share,
+                                limit);
+  };
+  const AnticipatedCurvature a = plan(PredictiveParams{}.plan_max_iterations);
+  ASSERT_TRUE(a.planned());
+  const int took = a.plan_summary().iterations;
+  ASSERT_LT(took + 1, PredictiveParams{}.plan_max_iterations);
+  const AnticipatedCurvature b = plan(took + 1);
+  ASSERT_TRUE(b.planned());
+  EXPECT_EQ(b.plan_summary().iterations, took);
+  ASSERT_EQ(a.samples(), b.samples());
+  for (std::size_t i = 0; i < a.samples(); ++i) {
+    const double s = a.origin_m() + static_cast<double>(i) * a.step_m();
+    ASSERT_EQ(a.articulation_at(s), b.articulation_at(s)) << "at s = " << s;
+    ASSERT_EQ(a.offset_at(s).offset_m, b.offset_at(s).offset_m) << "at s = " << s;
+  }
+  // Far below what it took, there is no plan.
+  EXPECT_FALSE(plan(took / 4).planned());
 }
 
 TEST(ArticulationPlan, TheIterationLimitIsRefusedOutsideItsRange) {

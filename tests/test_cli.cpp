@@ -225,7 +225,7 @@ TEST(Cli, ParamsPrintsTheNmpcParametersTheScenarioGives) {
   EXPECT_NE(run_cli({"params", plain.string(), "--nmpc"}, tmp.path()).out.find("nmpc (peer)"), std::string::npos);
 }
 
-TEST(Cli, ParamsSaysWhyTheStartIsNotPlanned) {
+TEST(Cli, ParamsAndValidateSayWhichPlansWereNotMadeAndWhy) {
   TempDir tmp;
   const fs::path planned = write_file(tmp.path(), "planned.json", kGoodScenario);
   const fs::path turned = write_file(tmp.path(), "turned.json",
@@ -245,6 +245,24 @@ TEST(Cli, ParamsSaysWhyTheStartIsNotPlanned) {
   ASSERT_EQ(c.status, 0) << c.err;
   EXPECT_NE(c.out.find("start plan, path[0]: none, the solve failed (2 IPOPT iterations"), std::string::npos)
       << c.out;
+  EXPECT_NE(c.out.find("articulation_plan_max_iterations      2\n"), std::string::npos) << c.out;
+  // docking's turn is beyond reach: its plan, made when the controller is
+  // built, fails in 2 iterations too, and both commands say so.
+  const fs::path docking = write_file(
+      tmp.path(), "docking.json",
+      with(read_text(std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/docking.json"), "\"speed\"",
+           "\"controller\": {\"articulation_plan_max_iterations\": 2}, \"speed\""));
+  const CliResult p = run_cli({"params", docking.string()}, tmp.path());
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_NE(p.out.find("articulation plan, path[0]: beyond reach, none: the solve failed (2 IPOPT iterations"),
+            std::string::npos)
+      << p.out;
+  const CliResult v = run_cli({"validate", docking.string()}, tmp.path());
+  ASSERT_EQ(v.status, 0) << v.err;
+  EXPECT_NE(v.out.find("path[0]: beyond the controller's reach, and its articulation plan failed (2 IPOPT "
+                       "iterations; controller.articulation_plan_max_iterations is 2)"),
+            std::string::npos)
+      << v.out;
 }
 
 TEST(Cli, BadNmpcParameterExitsTwoNamingItAndCreatesNoOutput) {

@@ -28,24 +28,26 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 struct MsQuantiles {
-  double median = 0, p99 = 0, max = 0;
+  double min = 0, median = 0, p99 = 0, max = 0;
 };
 
 MsQuantiles spread(std::vector<double> v) {
   if (v.empty()) return {};
   std::sort(v.begin(), v.end());
   const auto at = [&](double q) { return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]; };
-  return {at(0.5), at(0.99), v.back()};
+  return {v.front(), at(0.5), at(0.99), v.back()};
 }
 
-constexpr std::array kOutcomes = {StartPlanOutcome::kPlanned,      StartPlanOutcome::kOnProfile,
-                                  StartPlanOutcome::kOutsideModel, StartPlanOutcome::kBehindSegment,
-                                  StartPlanOutcome::kLost,         StartPlanOutcome::kSolverFailed};
+constexpr std::array kOutcomes = {StartPlanOutcome::kPlanned,       StartPlanOutcome::kOnProfile,
+                                  StartPlanOutcome::kOutsideModel,  StartPlanOutcome::kBehindSegment,
+                                  StartPlanOutcome::kLost,          StartPlanOutcome::kNothingToPlan,
+                                  StartPlanOutcome::kSolverFailed};
 
 struct Row {
   std::array<int, kOutcomes.size()> count{};
-  int other = 0;  // kDisabled, kNotFinite: none expected from a sweep's files
-  std::vector<double> build_ms, reset_ms, iterations;
+  int other = 0;  // kNotReset, kDisabled, kNotFinite: none expected from a sweep's files
+  std::vector<double> build_ms, reset_ms;
+  std::vector<double> iterations;        // of the converged joins
   std::vector<double> planned_build_ms;  // builds that made a beyond-reach plan
   std::vector<double> failed_ms;         // solves that failed, and their iterations
   std::vector<int> failed_iterations;
@@ -65,7 +67,7 @@ void measure(const SweepSpec& spec, std::size_t i, double across_m, double turn_
   row.build_ms.push_back(ms_since(t0));
   bool beyond_reach = false;
   for (std::size_t s = 0; s < path.segment_count(); ++s)
-    beyond_reach = beyond_reach || (c.anticipation(s) && c.anticipation(s)->planned());
+    beyond_reach = beyond_reach || (c.anticipation(s) && c.anticipation(s)->plan_summary().attempted);
   if (beyond_reach) row.planned_build_ms.push_back(row.build_ms.back());
   Measurement start;
   start.state = initial_state(sc);
@@ -77,7 +79,7 @@ void measure(const SweepSpec& spec, std::size_t i, double across_m, double turn_
   const auto k = std::find(kOutcomes.begin(), kOutcomes.end(), r.outcome);
   if (k == kOutcomes.end()) ++row.other;
   else ++row.count[static_cast<std::size_t>(k - kOutcomes.begin())];
-  if (r.iterations > 0) row.iterations.push_back(r.iterations);
+  if (r.outcome == StartPlanOutcome::kPlanned) row.iterations.push_back(r.iterations);
   if (r.outcome == StartPlanOutcome::kSolverFailed) {
     row.failed_ms.push_back(r.solve_time_ms);
     row.failed_iterations.push_back(r.iterations);
@@ -89,9 +91,9 @@ void print_row(const std::string& label, std::size_t samples, const Row& r) {
   std::printf("| %s | %zu |", label.c_str(), samples);
   for (int n : r.count) std::printf(" %d |", n);
   if (r.iterations.empty()) std::printf(" - |");
-  else std::printf(" %.0f / %.0f |", it.median, it.max);
+  else std::printf(" %.0f / %.0f / %.0f |", it.min, it.median, it.max);
   std::printf(" %.0f / %.0f / %.0f |\n", t.median, t.p99, t.max);
-  if (r.other > 0) std::printf("(%d resets with the join disabled or a non-finite start)\n", r.other);
+  if (r.other > 0) std::printf("(%d resets not reset, with the join disabled or a non-finite start)\n", r.other);
 }
 
 }  // namespace
@@ -110,11 +112,11 @@ int main(int argc, char** argv) {
 
     std::printf("lombard2026 at its defaults, reset() on each sample's start (`%s`, seed %llu); "
                 "outcomes as `PredictiveTrailerController::start_plan_report()` gives them; "
-                "iterations of the solves made; reset() wall clock in ms.\n\n",
+                "IPOPT iterations of the converged joins; reset() wall clock in ms.\n\n",
                 spec.name.c_str(), static_cast<unsigned long long>(spec.seed));
-    std::printf("| start | samples | planned | on profile | outside model | behind | lost | solver failed "
-                "| IPOPT iterations median / max | reset() median / p99 / max |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("| start | samples | planned | on profile | outside model | behind | lost | nothing to plan "
+                "| solver failed | iterations min / median / max | reset() median / p99 / max |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     Row drawn;
     for (std::size_t i = 0; i < all; ++i) measure(spec, i, 0.0, 0.0, drawn);
     print_row("as drawn", all, drawn);
@@ -152,9 +154,9 @@ int main(int argc, char** argv) {
         const double build = ms_since(t0);
         std::string plans;
         for (std::size_t s = 0; s < path.segment_count(); ++s)
-          if (const AnticipatedCurvature* p = c.anticipation(s); p && p->planned())
+          if (const AnticipatedCurvature* p = c.anticipation(s); p && p->plan_summary().attempted)
             plans += (plans.empty() ? "" : ", ") + std::string("path[") + std::to_string(s) + "] (" +
-                     std::to_string(p->plan_summary().iterations) + ")";
+                     std::to_string(p->plan_summary().iterations) + (p->planned() ? "" : ", failed") + ")";
         Measurement start;
         start.state = initial_state(sc);
         start.steer_rad = sc.start.steer_rad;

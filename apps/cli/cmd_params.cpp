@@ -77,6 +77,7 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
                 *r.correction_exit_rad, to_string(r.correction_trigger));
     std::printf("  control point                         %+.3f m from the trailer axle\n",
                 r.tracking.control_offset_m);
+    std::printf("  articulation_plan_max_iterations      %d\n", r.plan_max_iterations);
     // Beyond reach, the plan is made when the controller is built (docs/controller.md).
     const hitchpilot::Path path(sc.path);
     hitchpilot::PredictiveTrailerController c(g, path, p);
@@ -84,6 +85,10 @@ int params_command(const std::vector<std::string>& files, bool nmpc) {
     for (std::size_t i = 0; i < path.segment_count(); ++i) {
       const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
       if (a && a->planned()) print_plan("articulation plan", i, "         beyond reach", *a, sc.speed_mps);
+      else if (a && a->plan_summary().attempted)
+        std::printf("  articulation plan, path[%zu]: beyond reach, none: the solve failed (%d IPOPT iterations, "
+                    "%.0f ms); the rate-bounded profile stays\n",
+                    i, a->plan_summary().iterations, a->plan_summary().solve_time_ms);
       planned = planned || (a && a->planned());
     }
     if (*r.plan_steering_feed_forward && planned)

@@ -142,6 +142,13 @@ void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
   const hitchpilot::PredictiveTrailerController c(sc.vehicle, path, hitchpilot::predictive_params(sc));
   for (std::size_t i = 0; i < path.segment_count(); ++i) {
     const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
+    if (a && !a->planned() && a->plan_summary().attempted) {
+      std::cout << "warning: " << file << ": path[" << i << "]: beyond the controller's reach, and its articulation "
+                << "plan failed (" << a->plan_summary().iterations << " IPOPT iterations; "
+                << "controller.articulation_plan_max_iterations is " << c.params().plan_max_iterations
+                << "): the trailer follows the rate-bounded profile and runs off the path there\n";
+      continue;
+    }
     if (!a || !a->planned()) continue;
     const bool warned = std::any_of(findings.begin(), findings.end(), [i](const hitchpilot::FeasibilityFinding& w) {
       return w.segment == i && w.kind == hitchpilot::FindingKind::kCurvatureBeyondController;

@@ -109,7 +109,7 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   require(std::isfinite(r.plan_steer_rate_share) && r.plan_steer_rate_share > 0.0 && r.plan_steer_rate_share <= 1.0,
           "articulation_plan_rate_share", "must be in (0, 1]");
   require(r.plan_max_iterations >= 1 && r.plan_max_iterations <= PredictiveParams::kMaxPlanIterations, "articulation_plan_max_iterations",
-          ("must be a whole number in [1, " + std::to_string(PredictiveParams::kMaxPlanIterations) + "]").c_str());
+          ("must be an integer in [1, " + std::to_string(PredictiveParams::kMaxPlanIterations) + "]").c_str());
   // The feed-forward hands the plan's steering to the actuator: it must be
   // one the actuator can drive (unbounded, it was worse: docs/controller.md).
   if (*r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
@@ -200,8 +200,12 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   correcting_ = false;
   start_plan_.reset();
   start_segment_ = progress.segment_index();
-  start_report_ = {start_plan_outcome(m, progress), 0, 0.0};
-  if (start_report_.outcome != StartPlanOutcome::kPlanned) return;
+  start_report_ = {};  // kNotReset until the outcome is known: an exception leaves it so
+  const StartPlanOutcome outcome = start_plan_outcome(m, progress);
+  if (outcome != StartPlanOutcome::kPlanned) {
+    start_report_.outcome = outcome;
+    return;
+  }
   const Projection& at = progress.projection();
   // Bounded by the steering rate, unlike the beyond-reach plan: the join
   // starts at once, and an unbounded join is a bang-bang the actuator lags
@@ -211,11 +215,10 @@ void PredictiveTrailerController::on_reset(const Measurement& m, const PathProgr
   start_plan_.emplace(geometry(), progress.segment(), *p_.max_desired_articulation_rad, p_.anticipation,
                       p_.hitch_transient, true, p_.tracking.speed.cruise_mps, &start, 1.0, p_.plan_max_iterations);
   const AnticipatedCurvature::PlanSummary& solve = start_plan_->plan_summary();
-  start_report_.iterations = solve.iterations;
-  start_report_.solve_time_ms = solve.solve_time_ms;
-  // IPOPT failed: the profile built with the controller stays.
+  start_report_ = {StartPlanOutcome::kPlanned, solve.iterations, solve.solve_time_ms};
+  // No plan: the profile built with the controller stays.
   if (!start_plan_->planned()) {
-    start_report_.outcome = StartPlanOutcome::kSolverFailed;
+    start_report_.outcome = solve.attempted ? StartPlanOutcome::kSolverFailed : StartPlanOutcome::kNothingToPlan;
     start_plan_.reset();
   }
 }
@@ -252,12 +255,14 @@ StartPlanOutcome PredictiveTrailerController::start_plan_outcome(const Measureme
 
 std::string_view to_string(StartPlanOutcome o) {
   switch (o) {
+    case StartPlanOutcome::kNotReset: return "not reset";
     case StartPlanOutcome::kDisabled: return "disabled";
     case StartPlanOutcome::kNotFinite: return "not finite";
     case StartPlanOutcome::kOutsideModel: return "outside the plan's model";
     case StartPlanOutcome::kBehindSegment: return "behind the segment";
     case StartPlanOutcome::kLost: return "beyond lost_path";
     case StartPlanOutcome::kOnProfile: return "on the profile";
+    case StartPlanOutcome::kNothingToPlan: return "too near the segment's end to plan";
     case StartPlanOutcome::kPlanned: return "planned";
     case StartPlanOutcome::kSolverFailed: return "solver failed";
   }

@@ -164,6 +164,7 @@ AnticipatedCurvature::AnticipatedCurvature(const VehicleGeometry& g, const PathS
   // bounding reset() needs to know.
   plan_summary_.iterations = plan.iterations;
   plan_summary_.solve_time_ms = plan.solve_time_ms;
+  plan_summary_.attempted = plan.attempted;
   plan_summary_.solved = plan.solved;
   if (!plan.solved) return;
   double sum_sq = 0.0;

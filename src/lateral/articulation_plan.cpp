@@ -311,6 +311,7 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   if (app->Initialize("") != Ipopt::Solve_Succeeded) return out;
   Ipopt::SmartPtr<PlanTnlp> nlp = new PlanTnlp(g, s, std::move(k), h, std::move(guess));
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  out.attempted = true;
   // What the solve cost, whatever its outcome.
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;

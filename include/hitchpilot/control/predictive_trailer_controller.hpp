@@ -85,9 +85,11 @@ struct PredictiveParams {
   double plan_steer_rate_share = 0.5;
   /// IPOPT's iteration limit for every plan (beyond reach, when the
   /// controller is built, and from the start, in reset()), in [1, 1000]: a
-  /// plan that needs more is not used. It bounds what a failing solve costs
-  /// (docs/controller.md, "What building and resetting cost", has it
-  /// measured), and a plan that converges within it is unchanged by it.
+  /// plan that needs as many or more is not used. It bounds what a failing
+  /// solve costs (docs/controller.md, "What building and resetting cost",
+  /// has it measured); a plan that converges in fewer iterations than the
+  /// limit is the same plan whatever the limit (IPOPT's iterates do not
+  /// depend on it).
   int plan_max_iterations = 200;
   /// The most plan_max_iterations may be: seconds of a failing solve on a long segment.
   static constexpr int kMaxPlanIterations = 1000;
@@ -125,23 +127,25 @@ struct PredictiveParams {
 };
 
 /// What reset() did about a join from the measured start (plan_from_start),
-/// in the order it checks; the last two made an IPOPT solve.
+/// in the order it checks; only kPlanned and kSolverFailed ran IPOPT.
 enum class StartPlanOutcome {
+  kNotReset,       ///< no reset() yet, or the last one threw
   kDisabled,       ///< plan_from_start, plan_beyond_reach or the anticipation is off
   kNotFinite,      ///< the measurement or its projection is not finite
   kOutsideModel,   ///< |articulation| above max_desired_articulation, or the heading error at kPlanMaxHeadingRad or more
   kBehindSegment,  ///< farther behind the segment than its length: not a join of it
   kLost,           ///< beyond lost_path: the first step stops with kLostPath
   kOnProfile,      ///< within 1 mm and 1 mrad of the segment's profile: a plan would change nothing
+  kNothingToPlan,  ///< too little of the segment left ahead to plan (under 3 grid nodes); the profile stays
   kPlanned,        ///< solved: start_plan() holds it
-  kSolverFailed,   ///< IPOPT failed (within plan_max_iterations); the segment's own profile stays
+  kSolverFailed,   ///< no usable plan: IPOPT stopped at plan_max_iterations or failed otherwise; the profile stays
 };
 std::string_view to_string(StartPlanOutcome o);
 
 /// The outcome of reset()'s start plan and the solve it made (iterations 0
-/// and time 0 for the outcomes before kPlanned).
+/// and time 0 unless kPlanned or kSolverFailed).
 struct StartPlanReport {
-  StartPlanOutcome outcome = StartPlanOutcome::kDisabled;
+  StartPlanOutcome outcome = StartPlanOutcome::kNotReset;
   int iterations = 0;
   double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
 };

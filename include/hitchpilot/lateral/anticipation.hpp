@@ -123,14 +123,16 @@ class AnticipatedCurvature {
   double step_m() const { return step_m_; }
   /// The plan's own deviation from the path over the segment (its grid),
   /// zeros unless planned(); and the IPOPT solve, if one was made: its
-  /// iterations and time also when it failed (solved false, planned() false).
+  /// iterations and time also when it failed (attempted, not solved, not
+  /// planned()).
   struct PlanSummary {
     double offset_rms_m = 0.0;
     double offset_max_m = 0.0;
     double max_steer_change_per_m = 0.0;  ///< road-wheel angle, rad per metre of travel
-    bool solved = false;  ///< a solve was made and converged (then planned())
-    int iterations = 0;   ///< 0: no solve was made
+    int iterations = 0;
     double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
+    bool attempted = false;      ///< IPOPT ran for this profile
+    bool solved = false;         ///< and converged: planned()
   };
   const PlanSummary& plan_summary() const { return plan_summary_; }
 

@@ -52,10 +52,14 @@ struct ArticulationPlan {
   std::vector<double> offset_m;             ///< trailer axle's offset left of the travel direction
   std::vector<double> heading_offset_rad;   ///< trailer's travel heading minus the path's
   std::vector<double> tractor_curvature_per_m;
-  /// IPOPT's iterations, also of a failed solve (0 if IPOPT did not start).
+  /// IPOPT's iterations, also of a failed solve.
   int iterations = 0;
   /// Wall clock of the whole solve, also of a failed one (a diagnostic; not part of the result).
   double solve_time_ms = 0.0;
+  /// IPOPT ran. false: nothing to plan (fewer than 3 grid nodes, a start
+  /// outside the model, bad steps) or IPOPT could not start; then iterations
+  /// and solve_time_ms are 0.
+  bool attempted = false;
 };
 
 /// Plans the trailer axle's motion along a segment whose travel curvature
