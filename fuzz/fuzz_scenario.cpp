@@ -52,9 +52,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size % 8 != 0) sc.predictive.plan_beyond_reach = false;
   // A failing plan runs to its iteration limit: at the default 200 up to a
   // second natively, many under the sanitizers, a timeout rather than a
-  // finding. Converged joins take under 30 (docs/controller.md, "What
-  // building and resetting cost"), so at 50 the plans still converge and a
-  // failure costs a quarter.
+  // finding. Joins from starts within 1 m and 0.15 rad converge in under
+  // 30 (docs/controller.md, "What building and resetting cost"); from
+  // farther off some need more and fail at 50, which exercises the fallback
+  // at a quarter of the cost.
   sc.predictive.plan_max_iterations = std::min(sc.predictive.plan_max_iterations, 50);
   const RunResult run = run_scenario(sc, "lombard2026", "kinematic");
   for (const TraceRow& row : run.trace) {

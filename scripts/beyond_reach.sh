@@ -10,9 +10,10 @@ work=$(mktemp -d)
 trap 'rm -rf "$tmp" "$work"' EXIT
 
 # One listed case rerun with `hitchpilot run`, as drawn or with one change
-# (a Python expression on the scenario file's dict `s`): one table row.
+# (a Python expression on the scenario file's dict `s`): one table row. The
+# run's summary is kept as $work/summary-INDEX-KEEP.json when KEEP is given.
 examine() {
-  local seed=$1 plant=$2 index=$3 label=$4 change=$5
+  local seed=$1 plant=$2 index=$3 label=$4 change=$5 keep=${6:-}
   build/beyond_reach 150 "$seed" "$plant" --case "$index" >"$work/case.json"
   python3 - "$work/case.json" "$change" <<'PY'
 import json, sys
@@ -21,6 +22,7 @@ exec(sys.argv[2])
 json.dump(s, open(sys.argv[1], "w"), indent=2)
 PY
   build/hitchpilot run "$work/case.json" --out "$work/run" --quiet
+  if [ -n "$keep" ]; then cp "$work/run/summary.json" "$work/summary-$index-$keep.json"; fi
   python3 - "$work/run/summary.json" "$index" "$label" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
@@ -61,8 +63,8 @@ PY
   examine 2 dynamic 39 "as drawn" ""
   examine 2 dynamic 39 "kinematic plant, no noise or delay" "s['plant'] = 'kinematic'; s.pop('measurement')"
   examine 2 dynamic 39 "\`max_desired_articulation\` 0.35" "s['controller'] = {'max_desired_articulation': 0.35}"
-  examine 2 dynamic 132 "as drawn" ""
-  examine 2 dynamic 132 "60 s longer" "s['duration'] += 60"
+  examine 2 dynamic 132 "as drawn" "" drawn
+  examine 2 dynamic 132 "60 s longer" "s['duration'] += 60" longer
   echo
   # The case's figures, read from its file and from what `validate` and
   # `params` print for it.
@@ -88,8 +90,24 @@ print(f"Case 39 misses its end for a reason that is not the plant's, the noise's
       f"`hitchpilot validate` warns about that curvature, and `hitchpilot params` shows the plan leaving the\n"
       f"path by up to {offset_m:.2f} m. A higher limit reaches the end, at the cost of the margin reversing keeps against")
 PY
-  echo "a jackknife. Case 132 misses its end by its duration only: two corrections and two end retries used up"
-  echo "the drawn duration while it crept the last centimetres toward the end."
+  printf 'a jackknife. '
+  # Case 132's sentence, from the two runs of it above.
+  python3 - "$work/summary-132-drawn.json" "$work/summary-132-longer.json" <<'PY'
+import json, sys
+drawn, longer = (json.load(open(f)) for f in sys.argv[1:3])
+words = {0: "no", 1: "one", 2: "two", 3: "three", 4: "four"}
+def count(n, one, many):
+    return f"{words.get(n, str(n))} {one if n == 1 else many}"
+if drawn["reached_end"]:
+    print("Case 132 reaches its end as drawn.")
+else:
+    cause = "by its duration only" if drawn["end_reason"] == "duration" and longer["reached_end"] else \
+        f"({drawn['end_reason']}, and {'' if longer['reached_end'] else 'not '}with 60 s more)"
+    where = "crept the last centimetres toward the end" if drawn["end_distance"] < 0.1 else \
+        f"was still {drawn['end_distance']:.2f} m from the end"
+    print(f"Case 132 misses its end {cause}: {count(drawn['corrections'], 'correction', 'corrections')} and "
+          f"{count(drawn['end_retries'], 'end retry', 'end retries')} used up\nthe drawn duration while it {where}.")
+PY
   echo
   echo "## The rate share (kinematic plant, a third seed)"
   echo

@@ -425,11 +425,16 @@ TEST(ArticulationPlan, TheReportFollowsTheLastReset) {
   sc.start.pose.y_m = 0.0;
   c.reset(start_measurement(sc));
   EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kOnProfile);
+  // A refused segment changes nothing, the report included.
+  sc.start.pose.y_m = 0.5;
+  EXPECT_THROW(c.reset(start_measurement(sc), 99), std::out_of_range);
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kOnProfile);
 }
 
-TEST(ArticulationPlan, AnIterationLimitAboveWhatAPlanTookLeavesItUnchanged) {
+TEST(ArticulationPlan, AnIterationLimitAsHighAsWhatAPlanTookLeavesItUnchanged) {
   // IPOPT's iterates do not depend on max_iter: docking's turn planned at
-  // the default and at one more iteration than it took is the same plan.
+  // the default and at exactly the iterations it took is the same plan; one
+  // fewer, and it is not used.
   const Scenario sc = shipped("docking");
   const Path path(sc.path);
   const PredictiveParams p = predictive_params(sc).resolved(sc.vehicle);
@@ -441,8 +446,8 @@ TEST(ArticulationPlan, AnIterationLimitAboveWhatAPlanTookLeavesItUnchanged) {
   const AnticipatedCurvature a = plan(PredictiveParams{}.plan_max_iterations);
   ASSERT_TRUE(a.planned());
   const int took = a.plan_summary().iterations;
-  ASSERT_LT(took + 1, PredictiveParams{}.plan_max_iterations);
-  const AnticipatedCurvature b = plan(took + 1);
+  ASSERT_LT(took, PredictiveParams{}.plan_max_iterations);
+  const AnticipatedCurvature b = plan(took);
   ASSERT_TRUE(b.planned());
   EXPECT_EQ(b.plan_summary().iterations, took);
   ASSERT_EQ(a.samples(), b.samples());
@@ -451,8 +456,7 @@ TEST(ArticulationPlan, AnIterationLimitAboveWhatAPlanTookLeavesItUnchanged) {
     ASSERT_EQ(a.articulation_at(s), b.articulation_at(s)) << "at s = " << s;
     ASSERT_EQ(a.offset_at(s).offset_m, b.offset_at(s).offset_m) << "at s = " << s;
   }
-  // Far below what it took, there is no plan.
-  EXPECT_FALSE(plan(took / 4).planned());
+  EXPECT_FALSE(plan(took - 1).planned());
 }
 
 TEST(ArticulationPlan, TheIterationLimitIsRefusedOutsideItsRange) {

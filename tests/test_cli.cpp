@@ -259,10 +259,18 @@ TEST(Cli, ParamsAndValidateSayWhichPlansWereNotMadeAndWhy) {
       << p.out;
   const CliResult v = run_cli({"validate", docking.string()}, tmp.path());
   ASSERT_EQ(v.status, 0) << v.err;
-  EXPECT_NE(v.out.find("path[0]: beyond the controller's reach, and its articulation plan failed (2 IPOPT "
-                       "iterations; controller.articulation_plan_max_iterations is 2)"),
+  EXPECT_NE(v.out.find("path[0]: beyond the controller's reach, and its articulation plan failed (IPOPT stopped "
+                       "at controller.articulation_plan_max_iterations, 2)"),
             std::string::npos)
       << v.out;
+  // At the default limit the plan converges, and neither command says it failed.
+  const std::string shipped = std::string(HITCHPILOT_SOURCE_DIR) + "/scenarios/docking.json";
+  for (const char* command : {"params", "validate"}) {
+    const CliResult d = run_cli({command, shipped}, tmp.path());
+    ASSERT_EQ(d.status, 0) << d.err;
+    EXPECT_EQ(d.out.find("failed"), std::string::npos) << d.out;
+    EXPECT_EQ(d.out.find("none"), std::string::npos) << d.out;
+  }
 }
 
 TEST(Cli, BadNmpcParameterExitsTwoNamingItAndCreatesNoOutput) {

@@ -135,7 +135,7 @@ int run_command(const RunOptions& o) {
 // metre of travel, than the share of full steering the anticipation plans
 // with can change the articulation; the paper's controller then plans there
 // too (docs/controller.md), which only building it tells (an IPOPT solve per
-// such segment, tens of milliseconds).
+// such segment, tens to hundreds of milliseconds).
 void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
                      const std::vector<hitchpilot::FeasibilityFinding>& findings) {
   const hitchpilot::Path path(sc.path);
@@ -143,9 +143,12 @@ void warn_rate_plans(const std::string& file, const hitchpilot::Scenario& sc,
   for (std::size_t i = 0; i < path.segment_count(); ++i) {
     const hitchpilot::AnticipatedCurvature* a = c.anticipation(i);
     if (a && !a->planned() && a->plan_summary().attempted) {
+      const int limit = c.params().plan_max_iterations, used = a->plan_summary().iterations;
       std::cout << "warning: " << file << ": path[" << i << "]: beyond the controller's reach, and its articulation "
-                << "plan failed (" << a->plan_summary().iterations << " IPOPT iterations; "
-                << "controller.articulation_plan_max_iterations is " << c.params().plan_max_iterations
+                << "plan failed ("
+                << (used >= limit ? "IPOPT stopped at controller.articulation_plan_max_iterations, " +
+                                        std::to_string(limit)
+                                  : "IPOPT failed after " + std::to_string(used) + " iterations")
                 << "): the trailer follows the rate-bounded profile and runs off the path there\n";
       continue;
     }

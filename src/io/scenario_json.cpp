@@ -923,7 +923,7 @@ class ScenarioParser {
     }
     // A controller or plant may check more than the shared parameters. The
     // articulation plan checks nothing (a failed plan falls back) and costs
-    // tens of ms per segment: the probe is built without it.
+    // tens to hundreds of ms per segment: the probe is built without it.
     try {
       Scenario probe = sc;
       probe.predictive.plan_beyond_reach = false;

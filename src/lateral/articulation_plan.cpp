@@ -308,10 +308,10 @@ ArticulationPlan plan_articulation(const VehicleGeometry& g, const std::vector<d
   o->SetNumericValue("acceptable_tol", 1e-5);
   o->SetIntegerValue("mumps_permuting_scaling", 0);
   o->SetIntegerValue("mumps_scaling", 0);
+  out.attempted = true;  // from here a failure is IPOPT's
   if (app->Initialize("") != Ipopt::Solve_Succeeded) return out;
   Ipopt::SmartPtr<PlanTnlp> nlp = new PlanTnlp(g, s, std::move(k), h, std::move(guess));
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
-  out.attempted = true;
   // What the solve cost, whatever its outcome.
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;

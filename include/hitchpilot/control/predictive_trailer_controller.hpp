@@ -85,11 +85,11 @@ struct PredictiveParams {
   double plan_steer_rate_share = 0.5;
   /// IPOPT's iteration limit for every plan (beyond reach, when the
   /// controller is built, and from the start, in reset()), in [1, 1000]: a
-  /// plan that needs as many or more is not used. It bounds what a failing
-  /// solve costs (docs/controller.md, "What building and resetting cost",
-  /// has it measured); a plan that converges in fewer iterations than the
-  /// limit is the same plan whatever the limit (IPOPT's iterates do not
-  /// depend on it).
+  /// plan IPOPT has not converged within it is not used. It bounds what a
+  /// failing solve costs, not the wait for ipopt_mutex() while another
+  /// thread solves (docs/controller.md, "What building and resetting cost",
+  /// has it measured); a plan that converges within the limit is the same
+  /// plan whatever the limit (IPOPT's iterates do not depend on it).
   int plan_max_iterations = 200;
   /// The most plan_max_iterations may be: seconds of a failing solve on a long segment.
   static constexpr int kMaxPlanIterations = 1000;
@@ -129,14 +129,14 @@ struct PredictiveParams {
 /// What reset() did about a join from the measured start (plan_from_start),
 /// in the order it checks; only kPlanned and kSolverFailed ran IPOPT.
 enum class StartPlanOutcome {
-  kNotReset,       ///< no reset() yet, or the last one threw
+  kNotReset,       ///< no reset() yet, or the last one threw while planning (a refused segment changes nothing, the report included)
   kDisabled,       ///< plan_from_start, plan_beyond_reach or the anticipation is off
   kNotFinite,      ///< the measurement or its projection is not finite
   kOutsideModel,   ///< |articulation| above max_desired_articulation, or the heading error at kPlanMaxHeadingRad or more
   kBehindSegment,  ///< farther behind the segment than its length: not a join of it
   kLost,           ///< beyond lost_path: the first step stops with kLostPath
   kOnProfile,      ///< within 1 mm and 1 mrad of the segment's profile: a plan would change nothing
-  kNothingToPlan,  ///< too little of the segment left ahead to plan (under 3 grid nodes); the profile stays
+  kNothingToPlan,  ///< too little of the segment left ahead to plan (under 3 grid nodes); no solve; the profile stays
   kPlanned,        ///< solved: start_plan() holds it
   kSolverFailed,   ///< no usable plan: IPOPT stopped at plan_max_iterations or failed otherwise; the profile stays
 };

@@ -131,7 +131,7 @@ class AnticipatedCurvature {
     double max_steer_change_per_m = 0.0;  ///< road-wheel angle, rad per metre of travel
     int iterations = 0;
     double solve_time_ms = 0.0;  ///< a diagnostic, machine-dependent
-    bool attempted = false;      ///< IPOPT ran for this profile
+    bool attempted = false;      ///< IPOPT was called for this profile
     bool solved = false;         ///< and converged: planned()
   };
   const PlanSummary& plan_summary() const { return plan_summary_; }

@@ -41,12 +41,12 @@ struct ArticulationPlanSettings {
   /// Smoothness: (w dkappa_1/ds)^2 is added, w in m^3, so that the plan is a
   /// steering the predictive stage can follow rather than bang-bang.
   double smoothness_m3 = 0.02;
-  int max_iterations = 200;  ///< IPOPT iterations; beyond them the plan is not used
+  int max_iterations = 200;  ///< IPOPT's iteration limit: a plan not converged within it is not used
 };
 
 /// The plan on a grid of `step_m`, index 0 at the segment's start.
 struct ArticulationPlan {
-  bool solved = false;  ///< false: no usable plan (solver failure); the vectors are empty
+  bool solved = false;  ///< false: no usable plan (nothing to plan, or IPOPT failed); the vectors are empty
   double step_m = 0.0;
   std::vector<double> articulation_rad;     ///< phi(s)
   std::vector<double> offset_m;             ///< trailer axle's offset left of the travel direction
@@ -56,9 +56,9 @@ struct ArticulationPlan {
   int iterations = 0;
   /// Wall clock of the whole solve, also of a failed one (a diagnostic; not part of the result).
   double solve_time_ms = 0.0;
-  /// IPOPT ran. false: nothing to plan (fewer than 3 grid nodes, a start
-  /// outside the model, bad steps) or IPOPT could not start; then iterations
-  /// and solve_time_ms are 0.
+  /// IPOPT was called (if it could not start, iterations and solve_time_ms
+  /// are 0). false: nothing to plan (fewer than 3 grid nodes, a start
+  /// outside the model, bad steps).
   bool attempted = false;
 };
 
