@@ -108,8 +108,9 @@ PredictiveParams PredictiveParams::resolved(const VehicleGeometry& g) const {
   if (!r.plan_steering_feed_forward) r.plan_steering_feed_forward = r.tracking.control_offset_m == 0.0;
   require(std::isfinite(r.plan_steer_rate_share) && r.plan_steer_rate_share > 0.0 && r.plan_steer_rate_share <= 1.0,
           "articulation_plan_rate_share", "must be in (0, 1]");
-  require(r.plan_max_iterations >= 1 && r.plan_max_iterations <= PredictiveParams::kMaxPlanIterations, "articulation_plan_max_iterations",
-          ("must be an integer in [1, " + std::to_string(PredictiveParams::kMaxPlanIterations) + "]").c_str());
+  constexpr int kMaxIterations = PredictiveParams::kMaxPlanIterations;
+  require(r.plan_max_iterations >= 1 && r.plan_max_iterations <= kMaxIterations, "articulation_plan_max_iterations",
+          ("must be an integer in [1, " + std::to_string(kMaxIterations) + "]").c_str());
   // The feed-forward hands the plan's steering to the actuator: it must be
   // one the actuator can drive (unbounded, it was worse: docs/controller.md).
   if (*r.plan_steering_feed_forward) r.plan_steer_rate_limit = true;
