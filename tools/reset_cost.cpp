@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,10 +49,31 @@ struct Row {
   int other = 0;  // kNotReset, kDisabled, kNotFinite: none expected from a sweep's files
   std::vector<double> build_ms, reset_ms;
   std::vector<double> iterations;        // of the converged joins
-  std::vector<double> planned_build_ms;  // builds that made a beyond-reach plan
+  int beyond_reach_builds = 0;          // builds that tried a beyond-reach plan
   std::vector<double> failed_ms;         // solves that failed, and their iterations
   std::vector<int> failed_iterations;
 };
+
+// The controller built on `path` (sc's) and reset on sc's start, with the
+// wall clock of each.
+struct BuiltAndReset {
+  std::unique_ptr<PredictiveTrailerController> controller;
+  double build_ms = 0, reset_ms = 0;
+};
+
+BuiltAndReset build_and_reset(const Scenario& sc, const Path& path) {
+  BuiltAndReset out;
+  const auto t0 = Clock::now();
+  out.controller = std::make_unique<PredictiveTrailerController>(sc.vehicle, path, predictive_params(sc));
+  out.build_ms = ms_since(t0);
+  Measurement start;
+  start.state = initial_state(sc);
+  start.steer_rad = sc.start.steer_rad;
+  const auto t1 = Clock::now();
+  out.controller->reset(start, sc.start.segment);
+  out.reset_ms = ms_since(t1);
+  return out;
+}
 
 // Builds and resets the controller on sample i's start, moved `across_m`
 // to the left of its heading and turned by `turn_rad`.
@@ -62,19 +84,14 @@ void measure(const SweepSpec& spec, std::size_t i, double across_m, double turn_
   p.y_m += across_m * std::cos(p.heading_rad);
   p.heading_rad += turn_rad;
   const Path path(sc.path);
-  const auto t0 = Clock::now();
-  PredictiveTrailerController c(sc.vehicle, path, predictive_params(sc));
-  row.build_ms.push_back(ms_since(t0));
+  const BuiltAndReset run = build_and_reset(sc, path);
+  const PredictiveTrailerController& c = *run.controller;
+  row.build_ms.push_back(run.build_ms);
+  row.reset_ms.push_back(run.reset_ms);
   bool beyond_reach = false;
   for (std::size_t s = 0; s < path.segment_count(); ++s)
     beyond_reach = beyond_reach || (c.anticipation(s) && c.anticipation(s)->plan_summary().attempted);
-  if (beyond_reach) row.planned_build_ms.push_back(row.build_ms.back());
-  Measurement start;
-  start.state = initial_state(sc);
-  start.steer_rad = sc.start.steer_rad;
-  const auto t1 = Clock::now();
-  c.reset(start, sc.start.segment);
-  row.reset_ms.push_back(ms_since(t1));
+  if (beyond_reach) ++row.beyond_reach_builds;
   const StartPlanReport& r = c.start_plan_report();
   const auto k = std::find(kOutcomes.begin(), kOutcomes.end(), r.outcome);
   if (k == kOutcomes.end()) ++row.other;
@@ -140,8 +157,8 @@ int main(int argc, char** argv) {
     std::printf(".\n");
     const MsQuantiles b = spread(drawn.build_ms);
     std::printf("\nBuilding the controller, on the %zu samples: median %.1f ms, p99 %.1f ms, max %.1f ms; "
-                "%zu of their paths have a segment beyond reach (planned when built).\n",
-                all, b.median, b.p99, b.max, drawn.planned_build_ms.size());
+                "%d of their paths have a segment beyond reach (planned when built).\n",
+                all, b.median, b.p99, b.max, drawn.beyond_reach_builds);
     if (argc > 3) {
       std::printf("\nThe scenario files, built and reset once each:\n\n"
                   "| scenario | build | plans beyond reach (iterations) | reset() | start plan (iterations) |\n"
@@ -149,25 +166,18 @@ int main(int argc, char** argv) {
       for (int a = 3; a < argc; ++a) {
         const Scenario sc = io::load_scenario_file(argv[a]);
         const Path path(sc.path);
-        const auto t0 = Clock::now();
-        PredictiveTrailerController c(sc.vehicle, path, predictive_params(sc));
-        const double build = ms_since(t0);
+        const BuiltAndReset run = build_and_reset(sc, path);
+        const PredictiveTrailerController& c = *run.controller;
         std::string plans;
         for (std::size_t s = 0; s < path.segment_count(); ++s)
           if (const AnticipatedCurvature* p = c.anticipation(s); p && p->plan_summary().attempted)
             plans += (plans.empty() ? "" : ", ") + std::string("path[") + std::to_string(s) + "] (" +
                      std::to_string(p->plan_summary().iterations) + (p->planned() ? "" : ", failed") + ")";
-        Measurement start;
-        start.state = initial_state(sc);
-        start.steer_rad = sc.start.steer_rad;
-        const auto t1 = Clock::now();
-        c.reset(start, sc.start.segment);
-        const double reset = ms_since(t1);
         const StartPlanReport& r = c.start_plan_report();
         std::string outcome(to_string(r.outcome));
         if (r.iterations > 0) outcome += " (" + std::to_string(r.iterations) + ")";
-        std::printf("| %s | %.0f ms | %s | %.0f ms | %s |\n", sc.name.c_str(), build, plans.empty() ? "none" : plans.c_str(),
-                    reset, outcome.c_str());
+        std::printf("| %s | %.0f ms | %s | %.0f ms | %s |\n", sc.name.c_str(), run.build_ms,
+                    plans.empty() ? "none" : plans.c_str(), run.reset_ms, outcome.c_str());
       }
     }
   } catch (const std::exception& e) {
