@@ -36,6 +36,8 @@ hitchpilot_test(test_articulation_plan test_articulation_plan.cpp)
 hitchpilot_test(test_scenario_io test_scenario_io.cpp)
 hitchpilot_test(test_cli test_cli.cpp)
 add_dependencies(test_cli hitchpilot_cli)
+# src/io's interrupt_cleanup.hpp: the held sections the writers rename in.
+target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
 # Hostile input: tests/hostile/, generated giant files, path feasibility,
 # hostile measurements for every controller (maintained with the hardening work)
 # Refusals take milliseconds, the largest inputs under the sanitizers a few

@@ -2,18 +2,26 @@
 // is not) written, and the messages.
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "hitchpilot/io/run_output.hpp"
+#include "interrupt_cleanup.hpp"  // src/io: the held sections the writers use
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -402,6 +410,57 @@ TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
   EXPECT_NE(r.out.find("status=143"), std::string::npos) << r.out << r.err;
   // The folder plot made for the figures goes too, once empty.
   EXPECT_FALSE(fs::exists(figures));
+}
+
+// A signal the kernel gives to a thread that does not hold it (a BLAS's
+// worker thread, say) while a set of renames is being made whole: the
+// handler defers it, and the section's end sends it again, which removes
+// the temporaries and ends the process with that signal. In a child
+// process, which the signal ends.
+TEST(InterruptCleanup, ASignalTakenByAnotherThreadWaitsForTheSetOfRenames) {
+  namespace io = hitchpilot::io;
+  TempDir tmp;
+  const fs::path temporary = tmp.path() / "out.csv.tmp";
+  std::ofstream(temporary) << "half";
+  int marks[2];
+  ASSERT_EQ(::pipe(marks), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::close(marks[0]);
+    io::install_interrupt_cleanup();
+    const io::detail::PendingPath pending(temporary, io::detail::PendingKind::kFile);
+    std::atomic<bool> stop{false};
+    std::thread worker([&stop] {
+      while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+    {
+      const io::detail::SignalsHeld held;
+      ::pthread_kill(worker.native_handle(), SIGTERM);
+      // The worker takes it at once: deferred, or the process is gone.
+      for (int i = 0; i < 10000 && io::detail::deferred_signal() == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      const char mark = io::detail::deferred_signal() == SIGTERM ? 'd' : 'n';
+      (void)!::write(marks[1], &mark, 1);
+    }
+    // The signal sent again ends the process before this wait does.
+    for (int i = 0; i < 10000; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    (void)!::write(marks[1], "s", 1);
+    stop.store(true);
+    worker.join();
+    ::_exit(0);
+  }
+  ::close(marks[1]);
+  std::string seen;
+  char c;
+  while (::read(marks[0], &c, 1) == 1) seen += c;
+  ::close(marks[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_EQ(seen, "d") << "d: deferred while held; n: not deferred; s: survived the section's end";
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status);
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_FALSE(fs::exists(temporary));
 }
 
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {

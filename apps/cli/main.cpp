@@ -2,8 +2,6 @@
 // file reads its inputs, calls the library and writes the results; every
 // decision about validity or physics belongs to the library and src/io.
 
-#include <signal.h>
-
 #include <exception>
 #include <iostream>
 #include <string>
@@ -13,31 +11,8 @@
 
 using namespace hitchpilot::cli;
 
-namespace {
-
-// Ctrl-C or a kill during a write: the temporaries go, then the signal takes
-// its default course (the exit status still says which signal it was).
-void on_interrupt(int sig) {
-  hitchpilot::io::remove_pending_temporaries();
-  ::signal(sig, SIG_DFL);
-  ::raise(sig);
-}
-
-void remove_temporaries_on_interrupt() {
-  struct sigaction sa {};
-  sa.sa_handler = on_interrupt;
-  sigfillset(&sa.sa_mask);  // one cleanup at a time
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
-    // A signal the caller ignores (nohup, a background job) stays ignored.
-    struct sigaction old {};
-    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler != SIG_IGN) ::sigaction(sig, &sa, nullptr);
-  }
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  remove_temporaries_on_interrupt();
+  hitchpilot::io::install_interrupt_cleanup();
   CLI::App app{
       "hitchpilot " HITCHPILOT_VERSION
       ": path tracking for a tractor with one trailer, forward and in\n"

@@ -37,6 +37,11 @@ static_assert(std::atomic<int>::is_always_lock_free && std::atomic<Block*>::is_a
 
 Block g_first;
 std::atomic<pid_t> g_child{0};
+// Sections that hold the signals (SignalsHeld), on every thread, and the
+// signal taken meanwhile by a thread that does not hold them (a library's
+// worker thread), for the last section to end to raise again.
+std::atomic<int> g_held_sections{0};
+std::atomic<int> g_deferred_signal{0};
 
 Slot* claim() {
   for (Block* b = &g_first;; b = b->next.load()) {
@@ -127,13 +132,59 @@ SignalsHeld::SignalsHeld() noexcept {
   sigemptyset(&held);
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&held, sig);
   pthread_sigmask(SIG_BLOCK, &held, reinterpret_cast<sigset_t*>(old_));
+  // The mask holds a signal sent to this thread; the count makes a handler
+  // on any other thread wait for the section too (defer_interrupt).
+  g_held_sections.fetch_add(1);
 }
 
-SignalsHeld::~SignalsHeld() { pthread_sigmask(SIG_SETMASK, reinterpret_cast<const sigset_t*>(old_), nullptr); }
+SignalsHeld::~SignalsHeld() {
+  g_held_sections.fetch_sub(1);
+  pthread_sigmask(SIG_SETMASK, reinterpret_cast<const sigset_t*>(old_), nullptr);
+  // The last section to end raises a signal another thread deferred; to the
+  // process, not this thread, which may block it by its own choice.
+  if (g_held_sections.load() == 0)
+    if (const int sig = g_deferred_signal.exchange(0); sig != 0) ::kill(::getpid(), sig);
+}
+
+int deferred_signal() noexcept { return g_deferred_signal.load(); }
 
 }  // namespace hitchpilot::io::detail
 
 namespace hitchpilot::io {
+
+namespace {
+
+// Ctrl-C or a kill during a write: the temporaries go, then the signal takes
+// its default course (the exit status still says which signal it was).
+void on_interrupt(int sig) {
+  if (defer_interrupt(sig)) return;
+  remove_pending_temporaries();
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+}  // namespace
+
+bool defer_interrupt(int sig) noexcept {
+  if (detail::g_held_sections.load() == 0) return false;
+  detail::g_deferred_signal.store(sig);
+  if (detail::g_held_sections.load() > 0) return true;
+  // The sections ended between the two reads: if the last one to end did
+  // not take the signal, it is this handler's to take. Exactly one of the
+  // two exchanges gets it.
+  return detail::g_deferred_signal.exchange(0) == 0;
+}
+
+void install_interrupt_cleanup() noexcept {
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sigfillset(&sa.sa_mask);  // one cleanup at a time
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    // A signal the caller ignores (nohup, a background job) stays ignored.
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler != SIG_IGN) ::sigaction(sig, &sa, nullptr);
+  }
+}
 
 void remove_pending_temporaries() noexcept {
   using detail::Block;

@@ -59,8 +59,10 @@ class PendingChild {
   PendingChild& operator=(const PendingChild&) = delete;
 };
 
-/// Holds SIGINT, SIGTERM and SIGHUP on this thread while alive: a set of
-/// renames is made whole before an interrupt is taken.
+/// Holds SIGINT, SIGTERM and SIGHUP while alive: a set of renames is made
+/// whole before an interrupt is taken. This thread blocks them; a handler
+/// that runs on another thread meanwhile defers the signal
+/// (io::defer_interrupt), and the last section to end raises it again.
 class SignalsHeld {
  public:
   SignalsHeld() noexcept;
@@ -71,5 +73,8 @@ class SignalsHeld {
  private:
   alignas(8) unsigned char old_[128];  // a sigset_t (128 bytes, 8-aligned on glibc), kept opaque here
 };
+
+/// The signal a handler deferred and no section has raised yet, else 0 (for tests).
+int deferred_signal() noexcept;
 
 }  // namespace hitchpilot::io::detail

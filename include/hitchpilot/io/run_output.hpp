@@ -42,6 +42,20 @@ void write_file_atomically(const std::string& path, std::string_view data);
 /// interrupted command leaves neither a half-written file nor a temporary.
 void remove_pending_temporaries() noexcept;
 
+/// Installs, for each of SIGINT, SIGTERM and SIGHUP the process does not
+/// ignore, a handler that removes the temporaries above and then lets the
+/// signal take its default course (the exit status still names it). The
+/// renames that put a set of files in place are made whole first, whichever
+/// thread the signal reaches: one taken by a thread of the program's own or
+/// of a library (a BLAS's workers, say) is raised again when they are done.
+void install_interrupt_cleanup() noexcept;
+
+/// For a program with a handler of its own: call this first in the handler
+/// and return at once when it is true. Then a set of renames is being made
+/// whole, and the signal is sent to the process again when it is.
+/// Async-signal-safe.
+bool defer_interrupt(int sig) noexcept;
+
 /// Name of the optional copy of the scenario in a run folder (the spec allows
 /// extra files): `hitchpilot report` and `plot` read the path and the vehicle
 /// from it.
