@@ -1014,6 +1014,38 @@ TEST(EmbeddingContract, AStepBeforeResetIsASafeStop) {
   EXPECT_EQ(c.step(m).status, ControlStatus::kOk);
 }
 
+// A controller whose own part of reset() throws (an allocation, a plan):
+// the reset did not happen, so step() safe-stops rather than driving on
+// the old run's state with the new run's progress; a later reset() that
+// completes drives again.
+TEST(EmbeddingContract, AResetThatThrowsLeavesTheControllerNotReset) {
+  class ThrowingReset final : public TrackingController {
+   public:
+    using TrackingController::TrackingController;
+    std::string_view name() const override { return "throwing-reset"; }
+    bool fail = false;
+
+   protected:
+    void on_reset(const Measurement&, const PathProgress&) override {
+      if (fail) throw std::bad_alloc();
+    }
+    SteeringDecision steer(const Measurement&, const PathProgress&, double) noexcept override { return {}; }
+  };
+  const VehicleGeometry g;
+  ThrowingReset c(g, Path({{Direction::kForward, {{0, 0, 0, 0}, {40, 0, 0, 0}}}}), TrackingParams{});
+  const Measurement m = on_line(g, 0.0, 0.0);
+  c.reset(m);
+  ASSERT_EQ(c.step(m).status, ControlStatus::kOk);
+  c.fail = true;
+  EXPECT_THROW(c.reset(on_line(g, 0.02, 0.0)), std::bad_alloc);
+  const Command after = c.step(on_line(g, 0.04, 0.0));
+  EXPECT_EQ(after.status, ControlStatus::kNotReset);
+  EXPECT_EQ(after.speed_mps, 0.0);
+  c.fail = false;
+  c.reset(on_line(g, 0.06, 0.0));
+  EXPECT_EQ(c.step(on_line(g, 0.08, 0.0)).status, ControlStatus::kOk);
+}
+
 TEST(EmbeddingContract, EngagedOnAMovingVehicleTheSpeedCommandStartsFromItsSpeed) {
   const VehicleGeometry g;
   const double per_period = TrackingParams{}.speed.max_accel_mps2 * 0.02;

@@ -146,6 +146,10 @@ void TrackingController::reset(const Measurement& measured, std::size_t segment)
   if (segment > final_index_)
     throw std::out_of_range("segment: " + std::to_string(segment) + " is past the path's last segment (" +
                             std::to_string(final_index_) + ")");
+  // Until the whole reset has run: a throw from below (a plan's allocation
+  // in on_reset, say) leaves step() stopping with kNotReset, not driving on a
+  // state half the old run's and half the new one's.
+  was_reset_ = false;
   // On the articulation's own branch, as step() takes it.
   Measurement m = measured;
   m.state.articulation_rad = same_branch(m.state.articulation_rad);
@@ -159,7 +163,6 @@ void TrackingController::reset(const Measurement& measured, std::size_t segment)
   last_gear_ = sign_of(progress_.segment().direction());
   last_steer_rad_ = std::isfinite(m.steer_rad) ? clamp_abs(m.steer_rad, g_.max_steer_rad) : 0.0;
   last_time_s_ = std::isfinite(m.time_s) ? m.time_s : 0.0;
-  was_reset_ = true;
   stepped_ = false;
   // Engaged on a moving vehicle (a hand-over from a driver), the speed ramp
   // starts from the speed it has, not from a stop it would brake toward; a
@@ -177,6 +180,7 @@ void TrackingController::reset(const Measurement& measured, std::size_t segment)
     sent_count_ = 1;
   }
   on_reset(m, progress_);
+  was_reset_ = true;
 }
 
 void TrackingController::rewind(double time_s) noexcept {

@@ -107,7 +107,9 @@ class TrackingController : public Controller {
   /// (Controller::reset). The control point is projected on that segment
   /// alone, its closest point anywhere along it. The retry legs after the
   /// final segment are the controller's own: an index past the path's last
-  /// segment throws std::out_of_range before anything changes.
+  /// segment throws std::out_of_range before anything changes. Any other
+  /// throw (from on_reset(): std::bad_alloc, say) leaves the controller not
+  /// reset: step() stops with kNotReset until a reset() completes.
   void reset(const Measurement& m, std::size_t segment) final;
   Command step(const Measurement& m) noexcept final;
 
