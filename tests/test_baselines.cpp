@@ -36,6 +36,28 @@ TEST(Baselines, EveryBaselineFollowsAForwardLine) {
   }
 }
 
+TEST(Baselines, StanleyWithoutSofteningStartsFromAStandstill) {
+  // stanley_soft_speed 0 is the textbook law, k e / |v|: standing, on the
+  // path it is 0 / 0, off it a full correction; either way a command, and
+  // the run gets under way.
+  for (const char* c : {"stanley", "stanley-trailer"}) {
+    for (double offset_m : {0.0, 0.5}) {
+      Scenario sc = line(Direction::kForward, offset_m);
+      sc.baseline.stanley_soft_speed_mps = 0.0;
+      const Path path(sc.path);
+      auto ctl = make_baseline_controller(c, sc.vehicle, path, sc.baseline);
+      const Measurement standing{0.0, initial_state(sc), 0.0, 0.0};
+      ctl->reset(standing);
+      const Command cmd = ctl->step(standing);
+      EXPECT_EQ(cmd.status, ControlStatus::kOk) << c << " " << offset_m;
+      EXPECT_TRUE(std::isfinite(cmd.steer_rad)) << c;
+      if (offset_m > 0.0) EXPECT_LT(cmd.steer_rad, 0.0) << c << ": toward the path, on its right";
+      const RunSummary s = run_scenario(sc, c).summary;
+      EXPECT_TRUE(s.reached_end) << c << " " << offset_m << ": " << s.end_reason;
+    }
+  }
+}
+
 TEST(Baselines, TractorOnlyLawsJackknifeInReverse) {
   // Reversing, the trailer's articulation is unstable unless something
   // regulates it; a law that only looks at the tractor does not.

@@ -29,7 +29,11 @@ double pursuit_curvature(Vec2 from, double travel_heading, Vec2 target) {
 
 // Stanley's heading correction for a point with errors (e, th_e) at speed |v|.
 double stanley_angle(double e, double th_e, double speed_mps, double k, double soft) {
-  return -th_e - std::atan(k * e / (std::abs(speed_mps) + soft));
+  const double speed = std::abs(speed_mps) + soft;
+  // Standing with no softening (soft 0): the law's limit, a full correction
+  // toward the path, or none on it (0/0 would be a NaN step() must refuse).
+  if (speed == 0.0) return -th_e - (k * e == 0.0 ? 0.0 : std::copysign(0.5 * kPi, k * e));
+  return -th_e - std::atan(k * e / speed);
 }
 
 // The tractor-only laws: they track the path with a point of the tractor,
