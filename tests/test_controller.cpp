@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "hitchpilot/control/baselines.hpp"
 #include "hitchpilot/control/predictive_trailer_controller.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 
@@ -243,13 +244,21 @@ TEST(Controller, ReachedEndMeansStandingAtTheEndPoint) {
   sc.duration_s = 60.0;
   sc.start.pose = {0.0, 0.0, 0.0};
   EXPECT_TRUE(run_scenario(sc).summary.reached_end);
-  // Abeam of the end, 8 m to the side, or 5 m past it: the controller stops
-  // (nothing left to drive) but the run did not reach the end.
+  // Abeam of the end, 8 m to the side, or 5 m past it with no end retry:
+  // the controller stops (nothing left to drive) but the run did not reach
+  // the end.
+  Scenario no_retry = sc;
+  no_retry.predictive.tracking.end_retries = 0;
   for (const Pose2 start : {Pose2{20.0, 8.0, 0.0}, Pose2{25.0, 0.0, 0.0}}) {
-    sc.start.pose = start;
-    const RunSummary s = run_scenario(sc).summary;
+    no_retry.start.pose = start;
+    const RunSummary s = run_scenario(no_retry).summary;
     EXPECT_FALSE(s.reached_end) << start.x_m << "," << start.y_m << " " << s.end_reason;
   }
+  // With its retry, 5 m past, it reverses past the end and approaches it again.
+  sc.start.pose = {25.0, 0.0, 0.0};
+  const RunSummary again = run_scenario(sc).summary;
+  EXPECT_TRUE(again.reached_end) << again.end_reason;
+  EXPECT_LT(again.end_distance_m, sc.predictive.tracking.end_tolerance_m);
 }
 
 TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
@@ -508,6 +517,63 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
     EXPECT_GT(without.summary.end_distance_m, 0.1);
     EXPECT_FALSE(with.summary.jackknifed);
   }
+}
+
+// Engaged (or stopped) metres past the end with the wheels at a lock: a
+// creep back with the steering held, as a late stop's few centimetres get,
+// would jackknife the trailer (5 m at 0.6 rad did). Farther than a tenth of
+// the trailer's length past it, the paper's method pulls away and makes the
+// approach again; a peer, which has no retry, finishes there, the end missed.
+TEST(EndOfPath, FarPastTheEndItApproachesAgainOrFinishesRatherThanCreepBlind) {
+  const VehicleGeometry g;
+  const Path path({{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}});
+  struct Outcome {
+    Command last;
+    double max_articulation_rad = 0.0, moved_m = 0.0;
+  };
+  auto drive = [&](TrackingController& c, double past_m, double steer_rad) {
+    KinematicPlant plant(g, {});
+    const VehicleState start = state_from_trailer(g, {20.0 + past_m, 0.0, 0.0}, 0.05);
+    plant.reset(start, steer_rad, 0.0);
+    c.reset({0.0, plant.state(), 0.0, steer_rad});
+    Outcome o;
+    for (int k = 0; k < 10000; ++k) {
+      o.last = c.step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+      if (o.last.status != ControlStatus::kOk) break;
+      plant.advance({o.last.steer_rad, o.last.speed_mps}, 0.02);
+      o.max_articulation_rad = std::max(o.max_articulation_rad, std::abs(plant.state().articulation_rad));
+    }
+    o.moved_m = std::hypot(plant.state().x_m - start.x_m, plant.state().y_m - start.y_m);
+    return o;
+  };
+  for (double past_m : {2.0, 5.0, 8.0}) {
+    for (double steer_rad : {0.3, 0.6}) {
+      PredictiveParams p;
+      p.tracking.speed.cruise_mps = 1.0;
+      PredictiveTrailerController paper(g, path, p);
+      const Outcome again = drive(paper, past_m, steer_rad);
+      EXPECT_EQ(again.last.status, ControlStatus::kFinished) << past_m << " m, " << to_string(again.last.status);
+      EXPECT_TRUE(again.last.end_within_tolerance) << past_m << " m: miss " << again.last.end_miss_m;
+      EXPECT_EQ(again.last.end_retries, 1) << past_m << " m";
+      EXPECT_LT(again.max_articulation_rad, 0.3) << past_m << " m";
+
+      auto peer = make_baseline_controller("stanley-trailer", g, path, BaselineParams{});
+      const Outcome stopped = drive(*peer, past_m, steer_rad);
+      EXPECT_EQ(stopped.last.status, ControlStatus::kFinished) << past_m << " m, " << to_string(stopped.last.status);
+      EXPECT_FALSE(stopped.last.end_within_tolerance) << past_m << " m";
+      EXPECT_NEAR(stopped.last.end_miss_m, past_m, 0.01) << past_m << " m";
+      EXPECT_LT(stopped.moved_m, 0.01) << past_m << " m";
+    }
+  }
+  // A late stop's distance past it is still crept back, retries or not.
+  PredictiveParams p;
+  p.tracking.speed.cruise_mps = 1.0;
+  p.tracking.end_retries = 0;
+  PredictiveTrailerController no_retry(g, path, p);
+  const Outcome crept = drive(no_retry, 0.3, 0.0);
+  EXPECT_EQ(crept.last.status, ControlStatus::kFinished) << to_string(crept.last.status);
+  EXPECT_TRUE(crept.last.end_within_tolerance) << crept.last.end_miss_m;
+  EXPECT_NEAR(crept.moved_m, 0.3, 0.05);
 }
 
 TEST(EndOfPath, AWheelSpeedJitteringAroundZeroStillEndsTheRun) {

@@ -90,6 +90,13 @@ constexpr double kMaxSettleWindows = 4.0;
 // it lets a stop drift at most a few centimetres, which the window's mean
 // and spread then see.
 constexpr double kSettleExitSpeedMps = 0.01;
+// The creep back past the end steers as the stop left it, without feedback:
+// over a tenth of the trailer's length at most (0.64 m for the paper's rig,
+// twice a 1.5 m/s stop that is 0.2 s late), a full lock turns the
+// articulation by about 0.15 rad and reversing's own growth adds a tenth.
+// Farther past the end (a hand-over beyond it, a stop far later than that)
+// the end is approached again, or judged missed.
+constexpr double kCreepBackPerTrailerLength = 0.1;
 // The shortest control period whose commands across_latency() keeps in full:
 // the scenario reader's shortest control_period.
 constexpr double kMinLatencyPeriodS = 1e-4;
@@ -129,6 +136,8 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       pull_away_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 1 : kNoSegment),
       approach_index_(params.end_retries.value_or(0) > 0 ? final_index_ + 2 : kNoSegment) {
   pull_away_m_ = retry_pull_away_m(g, params, path.segment(final_index_).length_m());
+  max_creep_back_m_ = std::max(2.0 * params.overshoot_tolerance_m,
+                               kCreepBackPerTrailerLength * (g.trailer_wheelbase_m + std::abs(g.hitch_offset_m)));
   // The latency's commands plus the one active when it starts.
   if (params.latency_compensation_s > 0.0)
     sent_.resize(static_cast<std::size_t>(std::ceil(params.latency_compensation_s / kMinLatencyPeriodS)) + 2);
@@ -338,6 +347,22 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
       const double n = settle_count_;
       const double along = settle_sum_m_ / n;
       const double lateral = settle_lateral_sum_m_ / n;
+      // A pull-away shorter than the overshoot tolerance would not move
+      // the vehicle off its stop: nothing to retry on so short a segment.
+      const bool can_retry = retries_ < params_.end_retries.value_or(0) && pull_away_m_ > params_.overshoot_tolerance_m;
+      auto finish = [&](bool within, double miss_m) {
+        finished_ = true;
+        end_within_tolerance_ = within;
+        end_miss_m_ = miss_m;
+        return safe_stop(ControlStatus::kFinished, m);
+      };
+      // Pull away along the final segment in the other gear, then approach again.
+      auto start_retry = [&] {
+        ++retries_;
+        progress_.start_segment(pull_away_index_, cp.position(), cp.heading_rad, 0.0);
+        progress_.set_leg_end(pull_away_m_);
+        last_gear_ = sign_of(progress_.segment().direction());
+      };
       if (std::abs(along) <= params_.overshoot_tolerance_m) {
         // Standard error of a window's mean; 0 from a single sample.
         auto standard_error = [n](double mean, double sq_sum) {
@@ -352,25 +377,18 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
         const bool outside = miss_m - kEndConfidence * spread_m > params_.end_tolerance_m;
         if (!within && !outside && elapsed_s < kMaxSettleWindows * params_.end_settle_s) return hold_still();
         settling_ = false;
-        // A pull-away shorter than the overshoot tolerance would not move
-        // the vehicle off its stop: nothing to retry on so short a segment.
-        const bool can_retry = retries_ < params_.end_retries.value_or(0) && pull_away_m_ > params_.overshoot_tolerance_m;
-        if (!can_retry || within) {
-          finished_ = true;
-          end_within_tolerance_ = within;
-          end_miss_m_ = miss_m;
-          return safe_stop(ControlStatus::kFinished, m);
-        }
-        // Missed the end point sideways: pull away along the final segment
-        // in the other gear, then approach again.
-        ++retries_;
-        progress_.start_segment(pull_away_index_, cp.position(), cp.heading_rad, 0.0);
-        progress_.set_leg_end(pull_away_m_);
-        last_gear_ = sign_of(progress_.segment().direction());
-      } else {
-        // Past the end: creep back; short of it: drive on below.
+        if (!can_retry || within) return finish(within, miss_m);
+        start_retry();  // missed the end point sideways
+      } else if (along >= -max_creep_back_m_) {
+        // Past the end by a late stop's distance: creep back; short of it: drive on below.
         settling_ = false;
         reapproaching_ = along < 0.0;
+      } else {
+        // Too far past the end for a blind creep: a controlled approach
+        // from behind it, or the end judged missed where the vehicle stands.
+        settling_ = false;
+        if (!can_retry) return finish(false, std::hypot(along, lateral));
+        start_retry();
       }
     } else if (progress_.segment_index() == pull_away_index_) {
       // Pulled away: approach again from where the vehicle stands; the
@@ -387,8 +405,9 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
   }
 
   // The speed command moves from the previous command by at most one control
-  // period's worth of acceleration (the first call and any pause count as one
-  // 20 ms period). Ramping from the command, not the measurement, keeps an
+  // period's worth of acceleration: the first call counts as one 20 ms
+  // period, and a longer period or a pause (a safe stop, the end's settle
+  // window) as at most 0.1 s, a 10 Hz loop's. Ramping from the command, not the measurement, keeps an
   // overspeed the plant did not ask for (a loaded trailer pushing the tractor)
   // out of the command: the speed loop below brakes it instead of following it.
   // The same sample again (a 10 Hz localisation read by a 50 Hz loop): no

@@ -89,7 +89,8 @@ class Controller {
   /// Forget all progress and start again from this measurement (its
   /// articulation taken on its branch as step() takes it). The speed command
   /// starts from the measured speed when the vehicle moves faster than
-  /// 1 cm/s (a hand-over from a driver), else from 0. Not part of
+  /// 1 cm/s, or than TrackingParams::stopped_speed_mps where that is
+  /// higher (a hand-over from a driver), else from 0. Not part of
   /// the control step: it may allocate and plan (lombard2026 plans its join
   /// from an off-path start, tens to hundreds of ms; PredictiveParams::plan_from_start).
   virtual void reset(const Measurement& m) = 0;

@@ -37,10 +37,14 @@ struct TrackingParams {
   /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
   double correction_speed_fraction = 1.0;
   /// Standing past the end of the path by more than this, the vehicle creeps
-  /// back to it instead of finishing. Sensor and actuator delays make every
-  /// stop planned from measurements late by about speed x delay (12 cm at
-  /// 1.2 m/s and 0.1 s); a dock cannot accept that. Must exceed the distance
-  /// a creep-speed stop overshoots by (creep x delay), or it hunts.
+  /// back to it instead of finishing, steering held, from up to
+  /// max(2 overshoot_tolerance, 0.1 (L2 + |M|)) past it; from farther (a
+  /// hand-over beyond the end), it pulls away and approaches again when an
+  /// end retry is left, else finishes there, the end missed. Sensor and
+  /// actuator delays make every stop planned from measurements late by
+  /// about speed x delay (12 cm at 1.2 m/s and 0.1 s); a dock cannot accept
+  /// that. Must exceed the distance a creep-speed stop overshoots by
+  /// (creep x delay), or it hunts.
   double overshoot_tolerance_m = 0.03;
   /// Standing at the end, the stop is judged from the mean measured position
   /// over this long rather than from one sample, which a 2 cm sensor would
@@ -192,6 +196,7 @@ class TrackingController : public Controller {
   std::size_t pull_away_index_;    ///< the reversed final segment, or npos
   std::size_t approach_index_;     ///< the final segment again, or npos
   double pull_away_m_ = 0.0;       ///< length of the pull-away leg
+  double max_creep_back_m_ = 0.0;  ///< farthest past the end a creep back starts from
   int retries_ = 0;                ///< retries started since reset
   bool finished_ = false;
   bool end_within_tolerance_ = false;  ///< the final judgement, once finished_
