@@ -167,6 +167,23 @@ TEST(HostileInput, MessagesCarryNoRawControlOrNonAsciiBytes) {
   }
 }
 
+TEST(HostileInput, KeysWithControlCharactersAreShownEscaped) {
+  // A key is the file's text too: unknown, repeated, or nested under an
+  // object that is refused, its ESC and BEL must not reach the terminal.
+  const std::string esc = "\\u001b[31mX\\u0007";
+  for (const std::string& extra : {", \"" + esc + "\": 1", ", \"" + esc + "\": 1, \"" + esc + "\": 2",
+                                   ", \"controller\": {\"" + esc + "\": 1}"}) {
+    const Refusal r = parse(scenario_with_path("[{\"direction\": \"forward\", \"knots\": [[0,0,0],[20,0,0]]}]", extra));
+    ASSERT_TRUE(r.refused) << extra;
+    EXPECT_NE(r.what.find("\\x1b[31mX\\x07"), std::string::npos) << r.what;
+    for (const char c : r.what) {
+      const auto b = static_cast<unsigned char>(c);
+      EXPECT_TRUE(b >= 0x20 && b != 0x7f) << "byte " << int{b} << " in: " << r.what;
+    }
+    EXPECT_NE(r.field.find('\x1b'), std::string::npos) << "field() keeps the key as it is";
+  }
+}
+
 TEST(HostileInput, TextAfterANulByteIsNotIgnored) {
   // nlohmann stops at a NUL as at the end of input; a valid file followed by
   // NUL and anything must not parse as the valid file.

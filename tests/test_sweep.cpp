@@ -544,6 +544,20 @@ TEST(SweepSpecFile, RefusesBadFieldsNamingThem) {
   expect_spec_error("[1, 2]", "json", "object");
 }
 
+TEST(SweepSpecFile, AKeyWithControlCharactersIsShownEscaped) {
+  SpecFile f;
+  const fs::path p = f.write("spec.json", with(kSpec, "\"speed\"", "\"\\u001b[2J\""));
+  try {
+    (void)io::load_sweep_spec(p.string());
+    ADD_FAILURE() << "accepted";
+  } catch (const io::SweepSpecError& e) {
+    EXPECT_EQ(e.field(), "\x1b[2J");
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\x1b'), std::string::npos) << what;
+    EXPECT_NE(what.find(": \\x1b[2J: unknown field"), std::string::npos) << what;
+  }
+}
+
 TEST(SweepSpecFile, ScenarioPathsAreRelativeToTheSpecAndErrorsNameTheSpecField) {
   SpecFile f;
   fs::create_directories(f.dir.path() / "sub");

@@ -18,8 +18,15 @@
 #include "hitchpilot/io/run_output.hpp"
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/path/feasibility.hpp"
+#include "text_util.hpp"
 
 namespace hitchpilot::io {
+
+SweepSpecError::SweepSpecError(std::string file, std::string field, const std::string& reason)
+    : std::runtime_error(detail::printable(file, /*keep_utf8=*/true) + ": " + detail::printable(field, true) + ": " +
+                         reason),
+      file_(std::move(file)),
+      field_(std::move(field)) {}
 
 namespace {
 

@@ -16,8 +16,10 @@ namespace hitchpilot::io {
 /// "scenarios/docking.json: vehicle.trailer_wheelbase: must be a number > 0".
 class ScenarioError : public std::runtime_error {
  public:
-  ScenarioError(std::string file, std::string field, const std::string& reason)
-      : std::runtime_error(file + ": " + field + ": " + reason), file_(std::move(file)), field_(std::move(field)) {}
+  /// In what(), control characters of the file and field (a key is the
+  /// file's text) are shown as \xNN, so no message can drive a terminal;
+  /// file() and field() keep them.
+  ScenarioError(std::string file, std::string field, const std::string& reason);
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
 

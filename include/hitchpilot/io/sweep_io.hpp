@@ -18,8 +18,10 @@ namespace hitchpilot::io {
 /// FIELD a JSON path from the root ("vehicle.trailer_wheelbase", "paths.scenarios[1]").
 class SweepSpecError : public std::runtime_error {
  public:
-  SweepSpecError(std::string file, std::string field, const std::string& reason)
-      : std::runtime_error(file + ": " + field + ": " + reason), file_(std::move(file)), field_(std::move(field)) {}
+  /// In what(), control characters of the file and field (a key is the
+  /// file's text) are shown as \xNN, so no message can drive a terminal;
+  /// file() and field() keep them.
+  SweepSpecError(std::string file, std::string field, const std::string& reason);
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
 
