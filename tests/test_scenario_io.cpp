@@ -897,6 +897,34 @@ TEST(ScenarioIo, WriteRunOutputFailureLeavesNothing) {
   EXPECT_EQ(entries, 1);  // only the blocker
 }
 
+TEST(ScenarioIo, AFailedWriteLeavesTheFolderAsItWas) {
+  // A rerun into a folder whose third name cannot be replaced (a folder
+  // stands there): the two files renamed before it must not have replaced
+  // the previous run's, and nothing of the attempt is left.
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "old a"}, {"b.json", "old b"}});
+  fs::create_directory(out / "c.json");
+  EXPECT_THROW(hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "new a"}, {"b.json", "new b"},
+                                                                     {"c.json", "new c"}}),
+               std::runtime_error);
+  EXPECT_EQ(read_text(out / "a.csv"), "old a");
+  EXPECT_EQ(read_text(out / "b.json"), "old b");
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", "b.json", "c.json"}));
+  EXPECT_TRUE(fs::is_empty(out / "c.json"));
+  // A write that succeeds replaces them and leaves no second name behind.
+  fs::remove(out / "c.json");
+  hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "new a"}, {"b.json", "new b"}});
+  EXPECT_EQ(read_text(out / "a.csv"), "new a");
+  left.clear();
+  for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", "b.json"}));
+}
+
 TEST(ScenarioIo, RealRunWritesOneRowPerStep) {
   const hitchpilot::Scenario sc = parse(minimal());
   const hitchpilot::RunResult r = hitchpilot::run_scenario(sc);

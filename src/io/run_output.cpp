@@ -231,18 +231,42 @@ void in_output_folder(const std::string& dir, Body&& body) {
 }
 
 // Renames every finished temporary into place; if one rename fails, the files
-// already renamed are removed, so the set appears whole or not at all. An
-// interrupt waits until the renames are done.
+// already renamed are undone, so the new set appears whole or not at all and
+// a previous set in the folder stays as it was. An interrupt waits until the
+// renames are done.
 void commit_all(std::vector<TempFile*> files) {
   const detail::SignalsHeld held;
+  // The files the set replaces, kept under a second name until it is whole:
+  // a hard link, so the final name is never missing in between. Where one
+  // cannot be made (a file system without links), that file is not restored.
+  std::vector<fs::path> previous(files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    fs::path keep = files[i]->final_path();
+    keep += ".old." + std::to_string(static_cast<long>(::getpid()));
+    if (::link(files[i]->final_path().c_str(), keep.c_str()) == 0) previous[i] = std::move(keep);
+  }
+  auto drop_previous = [&previous] {
+    std::error_code ec;
+    for (const fs::path& p : previous)
+      if (!p.empty()) fs::remove(p, ec);
+  };
   std::size_t done = 0;
   try {
     for (; done < files.size(); ++done) files[done]->commit();
   } catch (...) {
     std::error_code ec;
-    for (std::size_t i = 0; i < done; ++i) fs::remove(files[i]->final_path(), ec);
+    for (std::size_t i = 0; i < done; ++i) {
+      if (previous[i].empty()) {
+        fs::remove(files[i]->final_path(), ec);
+      } else {
+        fs::rename(previous[i], files[i]->final_path(), ec);
+        if (!ec) previous[i].clear();
+      }
+    }
+    drop_previous();
     throw;
   }
+  drop_previous();
 }
 
 void write_set(const fs::path& root, const std::vector<std::pair<std::string, std::string>>& files) {
