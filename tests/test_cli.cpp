@@ -463,6 +463,38 @@ TEST(InterruptCleanup, ASignalTakenByAnotherThreadWaitsForTheSetOfRenames) {
   EXPECT_FALSE(fs::exists(temporary));
 }
 
+TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
+  // Where no file can be made (a special file system, a name longer than
+  // a folder takes), the run must not be simulated and written first, only
+  // for the report to fail after it.
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  const fs::path out = tmp.path() / "out";
+  const std::string too_long = (tmp.path() / (std::string(300, 'r') + ".html")).string();
+  for (const std::string& report : {std::string("/proc/hitchpilot-report.html"), too_long}) {
+    const CliResult r = run_cli({"run", scenario.string(), "-q", "--out", out.string(), "--report", report}, tmp.path());
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: --report " + report + ": cannot create a file there: ", 0), 0u) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << report;
+  }
+  const CliResult r = run_cli({"run", scenario.string(), "-q", "--out", "/proc/hitchpilot-out"}, tmp.path());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("--out /proc/hitchpilot-out: cannot create a file there"), std::string::npos) << r.err;
+  // The trial leaves nothing where it succeeds either.
+  const fs::path work = tmp.path() / "work", fine = work / "fine";
+  fs::create_directory(work);
+  ASSERT_EQ(run_cli({"run", scenario.string(), "-q", "--out", fine.string(), "--report", (work / "r.html").string()},
+                    tmp.path()).status, 0);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(fine)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"scenario.json", "summary.json", "trace.csv"}));
+  left.clear();
+  for (const auto& e : fs::directory_iterator(work)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"fine", "r.html"}));
+}
+
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
   TempDir tmp;
   const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);

@@ -63,10 +63,21 @@ inline std::filesystem::path existing_part(const std::filesystem::path& p) {
 }
 }  // namespace detail
 
-/// An output folder from the command line, checked before any work is done:
-/// not empty (exit 2), and neither it nor the nearest parent that exists is
-/// a file (exit 1, the folder cannot be made). kExitOk when usable.
-inline int check_output_folder(const std::string& option, const std::string& dir) {
+/// Whether a file can be created where `probe` is (a read-only or special
+/// file system, a name too long): exit 1 naming the option, else kExitOk.
+inline int check_can_write(const std::string& option, const std::string& given, const std::string& probe) {
+  try {
+    hitchpilot::io::check_can_create(probe);
+  } catch (const std::exception& e) {
+    print_error(option + " " + given + ": " + e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+namespace detail {
+// check_output_folder without the trial file.
+inline int check_folder_shape(const std::string& option, const std::string& dir) {
   if (dir.empty()) {
     print_error(option + ": must not be empty");
     return kExitInvalidInput;
@@ -80,9 +91,20 @@ inline int check_output_folder(const std::string& option, const std::string& dir
   }
   return kExitOk;
 }
+}  // namespace detail
+
+/// An output folder from the command line, checked before any work is done:
+/// not empty (exit 2), neither it nor the nearest parent that exists a file
+/// (exit 1, the folder cannot be made), and a file can be created in it or
+/// where it would be made (exit 1). kExitOk when usable.
+inline int check_output_folder(const std::string& option, const std::string& dir) {
+  if (const int status = detail::check_folder_shape(option, dir); status != kExitOk) return status;
+  return check_can_write(option, dir, (std::filesystem::path(dir) / "summary.json").string());
+}
 
 /// The same for an output file: not empty and not naming a folder (exit 2),
-/// and its nearest existing parent a folder (exit 1).
+/// its nearest existing parent a folder, and the file one that can be
+/// created there (exit 1).
 inline int check_output_file(const std::string& option, const std::string& file) {
   if (file.empty()) {
     print_error(option + ": must not be empty");
@@ -99,7 +121,8 @@ inline int check_output_file(const std::string& option, const std::string& file)
     return kExitInvalidInput;
   }
   const std::filesystem::path parent = std::filesystem::path(file).parent_path();
-  return parent.empty() ? kExitOk : check_output_folder(option, parent.string()) == kExitOk ? kExitOk : kExitFailure;
+  if (!parent.empty() && detail::check_folder_shape(option, parent.string()) != kExitOk) return kExitFailure;
+  return check_can_write(option, file, file);
 }
 
 namespace detail {

@@ -1,5 +1,6 @@
 #include "hitchpilot/io/run_output.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -311,6 +312,36 @@ void write_run_output(const RunResult& run, const std::string& dir) { write_run_
 
 void write_run_output(const RunResult& run, const std::string& dir, std::string_view scenario_json_text) {
   write_run_files(run, dir, &scenario_json_text);
+}
+
+void check_can_create(const std::string& path) {
+  if (path.empty()) throw std::runtime_error("cannot create a file there: empty path");
+  const fs::path target(path);
+  fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::error_code ec;
+  const std::string suffix = ".tmp." + std::to_string(static_cast<long>(::getpid()));
+  fs::path probe;
+  if (fs::is_directory(folder, ec)) {
+    probe = target;  // the writers' own temporary: a name too long for it is caught too
+    probe += suffix;
+  } else {
+    while (!folder.empty() && !fs::exists(fs::symlink_status(folder, ec))) {
+      const fs::path up = folder.parent_path();
+      if (up == folder) break;
+      folder = up;
+    }
+    if (folder.empty()) folder = ".";
+    probe = folder / (".hitchpilot-probe" + suffix);
+  }
+  const detail::PendingPath pending(probe, detail::PendingKind::kFile);
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    if (err == EEXIST) return;  // a stale temporary of that name: the folder takes files
+    throw std::runtime_error("cannot create a file there: " + errno_text(err));
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 void write_files_atomically(const std::string& dir,

@@ -37,6 +37,13 @@ void write_files_atomically(const std::string& dir, const std::vector<std::pair<
 /// path on failure.
 void write_file_atomically(const std::string& path, std::string_view data);
 
+/// Throws std::runtime_error ("cannot create a file there: REASON") when the
+/// writers above could not create `path`: tried by creating the temporary
+/// they would, in the nearest folder that exists (the file's own, or where
+/// the missing ones would be made), and removing it at once. For checking an
+/// output before the work whose result it holds; leaves nothing behind.
+void check_can_create(const std::string& path);
+
 /// Removes the temporaries of the writes above that are in progress, for a
 /// SIGINT or SIGTERM handler (async-signal-safe: unlink() only), so that an
 /// interrupted command leaves neither a half-written file nor a temporary.
