@@ -197,6 +197,20 @@ TEST(HostileInput, TextAfterANulByteIsNotIgnored) {
 
 // --- large inputs, generated here rather than committed --------------------------
 
+TEST(HostileInput, APathLongerThanTenKilometresIsRefusedQuickly) {
+  // Two knots 2000 km apart are within the coordinate bound, and the paper's
+  // controller would tabulate every centimetre of them (it ran out of memory).
+  Refusal r = parse(scenario_with_path(R"([{"direction": "forward", "knots": [[-1e6, 0, 0], [1e6, 0, 0]]}])"));
+  ASSERT_TRUE(r.refused);
+  EXPECT_EQ(r.field, "path[0]") << r.what;
+  EXPECT_NE(r.what.find("limited to 10 km"), std::string::npos) << r.what;
+  // The segment that passes the limit is named.
+  r = parse(scenario_with_path(R"([{"direction": "forward", "knots": [[0, 0, 0], [6000, 0, 0]]},
+                                   {"direction": "backward", "knots": [[6000, 0, 0], [0, 0, 0]]}])"));
+  ASSERT_TRUE(r.refused);
+  EXPECT_EQ(r.field, "path[1]") << r.what;
+}
+
 TEST(HostileInput, MillionKnotPathIsRefusedQuickly) {
   const std::string text = scenario_with_path(straight_knots(1000000));
   const Refusal r = parse(text);

@@ -50,6 +50,11 @@ constexpr std::size_t kMaxJsonValues = 500000;
 // Knots of the whole path: building it and the feasibility check cost about
 // 100 spline evaluations per knot. 10^4 knots at 0.1 m spacing is a 1 km path.
 constexpr std::size_t kMaxKnots = 10000;
+// The paper's controller tabulates every segment's feed-forward every 1 to
+// 10 cm (lateral/anticipation.cpp): 10 km is about 0.5 s and 40 MB to check
+// (docs/scenario-format-extensions.md, Limits), where 2000 km of two knots
+// ran out of memory.
+constexpr double kMaxPathLengthM = 10000.0;
 // A local frame: coordinates within 1000 km of the origin keep millimetre
 // resolution in a double with nine orders of magnitude to spare.
 constexpr double kMaxCoordinateM = 1e6;
@@ -900,6 +905,14 @@ class ScenarioParser {
       built.emplace(sc.path);
     } catch (const PathError& e) {
       fail(e.field(), split_reason(e.what()).second);
+    }
+    double length_m = 0.0;
+    for (std::size_t i = 0; i < built->segment_count(); ++i) {
+      length_m += built->segment(i).length_m();
+      if (length_m > kMaxPathLengthM)
+        fail("path[" + std::to_string(i) + "]",
+             "the path is " + fmt(length_m) + " m long up to this segment; scenarios are limited to " +
+                 fmt(kMaxPathLengthM / 1000.0) + " km (the controller's tables grow with the length)");
     }
     try {
       (void)sc.predictive.resolved(sc.vehicle);
