@@ -471,7 +471,9 @@ TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
   const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
   const fs::path out = tmp.path() / "out";
   const std::string too_long = (tmp.path() / (std::string(300, 'r') + ".html")).string();
-  for (const std::string& report : {std::string("/proc/hitchpilot-report.html"), too_long}) {
+  // In a folder still to be made: the name is judged before the folder is.
+  const std::string too_long_below = (tmp.path() / "new" / (std::string(300, 'r') + ".html")).string();
+  for (const std::string& report : {std::string("/proc/hitchpilot-report.html"), too_long, too_long_below}) {
     const CliResult r = run_cli({"run", scenario.string(), "-q", "--out", out.string(), "--report", report}, tmp.path());
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_EQ(r.err.rfind("error: --report " + report + ": cannot create a file there: ", 0), 0u) << r.err;
@@ -480,6 +482,11 @@ TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
   const CliResult r = run_cli({"run", scenario.string(), "-q", "--out", "/proc/hitchpilot-out"}, tmp.path());
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_NE(r.err.find("--out /proc/hitchpilot-out: cannot create a file there"), std::string::npos) << r.err;
+  const fs::path long_folder = tmp.path() / std::string(300, 'o') / "out";
+  const CliResult l = run_cli({"run", scenario.string(), "-q", "--out", long_folder.string()}, tmp.path());
+  EXPECT_EQ(l.status, 1) << l.err;
+  EXPECT_NE(l.err.find(": cannot create a file there: File name too long"), std::string::npos) << l.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "new"));
   // The trial leaves nothing where it succeeds either.
   const fs::path work = tmp.path() / "work", fine = work / "fine";
   fs::create_directory(work);
@@ -493,6 +500,40 @@ TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
   for (const auto& e : fs::directory_iterator(work)) left.push_back(e.path().filename().string());
   std::sort(left.begin(), left.end());
   EXPECT_EQ(left, (std::vector<std::string>{"fine", "r.html"}));
+}
+
+// A handler that found no set of renames under way ends the process: a set
+// that would start meanwhile must wait for that end, not race the removal
+// of its temporaries. In a child process, which _exit()s.
+TEST(InterruptCleanup, ASetOfRenamesDoesNotStartWhileAHandlerEndsTheProcess) {
+  namespace io = hitchpilot::io;
+  int marks[2];
+  ASSERT_EQ(::pipe(marks), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::close(marks[0]);
+    // What a handler does first: nothing held, so the process is its to end.
+    const char first = io::defer_interrupt(SIGTERM) ? 'd' : 'e';
+    (void)!::write(marks[1], &first, 1);
+    std::thread renamer([fd = marks[1]] {
+      const io::detail::SignalsHeld held;
+      (void)!::write(fd, "x", 1);  // the set's renames would run here
+    });
+    renamer.detach();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    (void)!::write(marks[1], "w", 1);
+    ::_exit(0);
+  }
+  ::close(marks[1]);
+  std::string seen;
+  char c;
+  while (::read(marks[0], &c, 1) == 1) seen += c;
+  ::close(marks[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_EQ(seen, "ew") << "e: the handler ends the process; x: a set started anyway; w: waited";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
 }
 
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
@@ -610,6 +651,11 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
     EXPECT_EQ(none.status, 2) << list;
     EXPECT_NE(none.err.find("names no controller"), std::string::npos) << none.err;
   }
+  const CliResult twice = run_cli(
+      {"compare", scenario.string(), "-c", "stanley,lombard2026,stanley", "--out", (tmp.path() / "c").string()},
+      tmp.path());
+  EXPECT_EQ(twice.status, 2);
+  EXPECT_NE(twice.err.find("--controllers: \"stanley\" is named twice"), std::string::npos) << twice.err;
   const CliResult no_plant =
       run_cli({"compare", scenario.string(), "--plant", "", "--out", (tmp.path() / "c").string()}, tmp.path());
   EXPECT_EQ(no_plant.status, 2);

@@ -521,9 +521,10 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
 
 // Engaged (or stopped) metres past the end with the wheels at a lock: a
 // creep back with the steering held, as a late stop's few centimetres get,
-// would jackknife the trailer (5 m at 0.6 rad did). Farther than a tenth of
-// the trailer's length past it, the paper's method pulls away and makes the
-// approach again; a peer, which has no retry, finishes there, the end missed.
+// would jackknife the trailer (5 m at 0.6 rad did). Where the model says
+// the creep would turn the articulation too far, the paper's method pulls
+// away and makes the approach again; a peer, which has no retry, finishes
+// there, the end missed.
 TEST(EndOfPath, FarPastTheEndItApproachesAgainOrFinishesRatherThanCreepBlind) {
   const VehicleGeometry g;
   const Path path({{Direction::kForward, {{0, 0, 0, 0}, {20, 0, 0, 0}}}});
@@ -565,7 +566,8 @@ TEST(EndOfPath, FarPastTheEndItApproachesAgainOrFinishesRatherThanCreepBlind) {
       EXPECT_LT(stopped.moved_m, 0.01) << past_m << " m";
     }
   }
-  // A late stop's distance past it is still crept back, retries or not.
+  // A late stop's distance past it is still crept back, retries or not,
+  // and so is a metre at a small steering angle.
   PredictiveParams p;
   p.tracking.speed.cruise_mps = 1.0;
   p.tracking.end_retries = 0;
@@ -574,6 +576,12 @@ TEST(EndOfPath, FarPastTheEndItApproachesAgainOrFinishesRatherThanCreepBlind) {
   EXPECT_EQ(crept.last.status, ControlStatus::kFinished) << to_string(crept.last.status);
   EXPECT_TRUE(crept.last.end_within_tolerance) << crept.last.end_miss_m;
   EXPECT_NEAR(crept.moved_m, 0.3, 0.05);
+  PredictiveTrailerController metre(g, path, p);
+  const Outcome back = drive(metre, 1.0, 0.05);
+  EXPECT_EQ(back.last.status, ControlStatus::kFinished) << to_string(back.last.status);
+  EXPECT_TRUE(back.last.end_within_tolerance) << back.last.end_miss_m;
+  EXPECT_EQ(back.last.end_retries, 0);
+  EXPECT_NEAR(back.moved_m, 1.0, 0.05);
 }
 
 TEST(EndOfPath, AWheelSpeedJitteringAroundZeroStillEndsTheRun) {

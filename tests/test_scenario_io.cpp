@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -905,6 +906,9 @@ TEST(ScenarioIo, AFailedWriteLeavesTheFolderAsItWas) {
   const fs::path out = tmp.path() / "out";
   hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "old a"}, {"b.json", "old b"}});
   fs::create_directory(out / "c.json");
+  // The second name of a.csv, left by a killed process of this pid: stale.
+  const fs::path stale = out / ("a.csv.old." + std::to_string(static_cast<long>(::getpid())));
+  std::ofstream(stale) << "stale";
   EXPECT_THROW(hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "new a"}, {"b.json", "new b"},
                                                                      {"c.json", "new c"}}),
                std::runtime_error);

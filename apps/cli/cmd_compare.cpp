@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -57,11 +58,19 @@ int compare_command(const CompareOptions& o) {
     return kExitInvalidInput;
   }
   const std::string plant = o.plant.value_or("");
-  for (const std::string& c : controllers)
+  for (std::size_t i = 0; i < controllers.size(); ++i) {
+    const std::string& c = controllers[i];
     if (!contains(known, c)) {
       print_error("--controllers: unknown controller \"" + c + "\"; known: " + join(known));
       return kExitInvalidInput;
     }
+    // Twice would run it twice and give the table two rows of one name.
+    if (std::find(controllers.begin(), controllers.begin() + static_cast<std::ptrdiff_t>(i), c) !=
+        controllers.begin() + static_cast<std::ptrdiff_t>(i)) {
+      print_error("--controllers: \"" + c + "\" is named twice");
+      return kExitInvalidInput;
+    }
+  }
   if (o.plant && !contains(hitchpilot::plant_names(), plant)) {
     print_error("--plant: unknown plant \"" + plant + "\"; known: " + join(hitchpilot::plant_names()));
     return kExitInvalidInput;

@@ -32,7 +32,7 @@ double stanley_angle(double e, double th_e, double speed_mps, double k, double s
   const double speed = std::abs(speed_mps) + soft;
   // Standing with no softening (soft 0): the law's limit, a full correction
   // toward the path, or none on it (0/0 would be a NaN step() must refuse).
-  if (speed == 0.0) return -th_e - (k * e == 0.0 ? 0.0 : std::copysign(0.5 * kPi, k * e));
+  if (speed == 0.0 && !std::isnan(k * e)) return -th_e - (k * e == 0.0 ? 0.0 : std::copysign(0.5 * kPi, k * e));
   return -th_e - std::atan(k * e / speed);
 }
 

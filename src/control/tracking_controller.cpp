@@ -90,13 +90,16 @@ constexpr double kMaxSettleWindows = 4.0;
 // it lets a stop drift at most a few centimetres, which the window's mean
 // and spread then see.
 constexpr double kSettleExitSpeedMps = 0.01;
-// The creep back past the end steers as the stop left it, without feedback:
-// over a tenth of the trailer's length at most (0.64 m for the paper's rig,
-// twice a 1.5 m/s stop that is 0.2 s late), a full lock turns the
-// articulation by about 0.15 rad and reversing's own growth adds a tenth.
-// Farther past the end (a hand-over beyond it, a stop far later than that)
-// the end is approached again, or judged missed.
-constexpr double kCreepBackPerTrailerLength = 0.1;
+// The creep back past the end steers as the stop left it, without feedback.
+// It starts only where the kinematic model, creeping that far with that
+// steering, turns the articulation by at most kCreepBackArticulationRad, and
+// from at most half the trailer's length past the end (a state the model
+// would hold, an articulation of exactly 0, still drifts on a real rig).
+// Farther (a hand-over beyond the end, a wheel left at a lock), the end is
+// approached again, or judged missed.
+constexpr double kCreepBackArticulationRad = 0.15;
+constexpr double kCreepBackPerTrailerLength = 0.5;
+constexpr double kCreepBackStepM = 0.01;
 // The shortest control period whose commands across_latency() keeps in full:
 // the scenario reader's shortest control_period.
 constexpr double kMinLatencyPeriodS = 1e-4;
@@ -274,6 +277,21 @@ Command TrackingController::step(const Measurement& raw) noexcept {
   return c;
 }
 
+bool TrackingController::creep_back_keeps_articulation(const VehicleState& from, double distance_m) const noexcept {
+  if (!(distance_m <= max_creep_back_m_)) return false;
+  // Against the final segment's gear, at the steering held, in steps of a centimetre.
+  const double gear = -sign_of(progress_.segment().direction());
+  const double curvature = std::tan(clamp_abs(last_steer_rad_, g_.max_steer_rad)) / g_.tractor_wheelbase_m;
+  const int steps = static_cast<int>(std::ceil(distance_m / kCreepBackStepM));
+  const double step_m = distance_m / std::max(steps, 1);
+  VehicleState x = from;
+  for (int k = 0; k < steps; ++k) {
+    x = euler_step(g_, x, body_trig(x), gear, curvature, step_m);
+    if (!(std::abs(x.articulation_rad - from.articulation_rad) <= kCreepBackArticulationRad)) return false;
+  }
+  return true;
+}
+
 Command TrackingController::decide(const Measurement& measured) noexcept {
   // Before reset() there is no progress along the path to follow.
   if (!was_reset_) return safe_stop(ControlStatus::kNotReset, measured);
@@ -379,7 +397,7 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
         settling_ = false;
         if (!can_retry || within) return finish(within, miss_m);
         start_retry();  // missed the end point sideways
-      } else if (along >= -max_creep_back_m_) {
+      } else if (along > 0.0 || creep_back_keeps_articulation(s, -along)) {
         // Past the end by a late stop's distance: creep back; short of it: drive on below.
         settling_ = false;
         reapproaching_ = along < 0.0;

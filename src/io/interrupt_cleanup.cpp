@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -39,9 +40,12 @@ Block g_first;
 std::atomic<pid_t> g_child{0};
 // Sections that hold the signals (SignalsHeld), on every thread, and the
 // signal taken meanwhile by a thread that does not hold them (a library's
-// worker thread), for the last section to end to raise again.
+// worker thread), for the last section to end to raise again. A handler
+// that ends the process sets the count to kEnding from 0: a section that
+// would start then waits for the end instead.
 std::atomic<int> g_held_sections{0};
 std::atomic<int> g_deferred_signal{0};
+constexpr int kEnding = std::numeric_limits<int>::min() / 2;
 
 Slot* claim() {
   for (Block* b = &g_first;; b = b->next.load()) {
@@ -134,7 +138,11 @@ SignalsHeld::SignalsHeld() noexcept {
   pthread_sigmask(SIG_BLOCK, &held, reinterpret_cast<sigset_t*>(old_));
   // The mask holds a signal sent to this thread; the count makes a handler
   // on any other thread wait for the section too (defer_interrupt).
-  g_held_sections.fetch_add(1);
+  if (g_held_sections.fetch_add(1) < 0) {
+    // A handler on another thread is removing the temporaries and ending
+    // the process: renaming now would race it. Wait for the end.
+    for (;;) ::pause();
+  }
 }
 
 SignalsHeld::~SignalsHeld() {
@@ -166,19 +174,31 @@ void on_interrupt(int sig) {
 }  // namespace
 
 bool defer_interrupt(int sig) noexcept {
-  if (detail::g_held_sections.load() == 0) return false;
-  detail::g_deferred_signal.store(sig);
-  if (detail::g_held_sections.load() > 0) return true;
-  // The sections ended between the two reads: if the last one to end did
-  // not take the signal, it is this handler's to take. Exactly one of the
-  // two exchanges gets it.
-  return detail::g_deferred_signal.exchange(0) == 0;
+  using detail::g_held_sections;
+  for (;;) {
+    int sections = g_held_sections.load();
+    if (sections < 0) return true;  // another handler is ending the process
+    if (sections == 0) {
+      // No section: this handler ends the process, and none may start.
+      if (g_held_sections.compare_exchange_strong(sections, detail::kEnding)) return false;
+      continue;
+    }
+    detail::g_deferred_signal.store(sig);
+    if (g_held_sections.load() != 0) return true;
+    // The sections ended between the two reads: if the last one to end did
+    // not take the signal (exactly one of the two exchanges gets it), it is
+    // this handler's again.
+    if (detail::g_deferred_signal.exchange(0) == 0) return true;
+  }
 }
 
 void install_interrupt_cleanup() noexcept {
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
   sigfillset(&sa.sa_mask);  // one cleanup at a time
+  // A handler that defers returns: the call it interrupted on that thread
+  // goes on rather than failing with EINTR.
+  sa.sa_flags = SA_RESTART;
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
     // A signal the caller ignores (nohup, a background job) stays ignored.
     struct sigaction old {};

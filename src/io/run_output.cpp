@@ -241,11 +241,6 @@ void commit_all(std::vector<TempFile*> files) {
   // a hard link, so the final name is never missing in between. Where one
   // cannot be made (a file system without links), that file is not restored.
   std::vector<fs::path> previous(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    fs::path keep = files[i]->final_path();
-    keep += ".old." + std::to_string(static_cast<long>(::getpid()));
-    if (::link(files[i]->final_path().c_str(), keep.c_str()) == 0) previous[i] = std::move(keep);
-  }
   auto drop_previous = [&previous] {
     std::error_code ec;
     for (const fs::path& p : previous)
@@ -253,16 +248,25 @@ void commit_all(std::vector<TempFile*> files) {
   };
   std::size_t done = 0;
   try {
+    const std::string suffix = ".old." + std::to_string(static_cast<long>(::getpid()));
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      fs::path keep = files[i]->final_path();
+      keep += suffix;
+      ::unlink(keep.c_str());  // left by a process of the same pid that was killed here
+      if (::link(files[i]->final_path().c_str(), keep.c_str()) == 0) previous[i] = std::move(keep);
+    }
     for (; done < files.size(); ++done) files[done]->commit();
   } catch (...) {
     std::error_code ec;
     for (std::size_t i = 0; i < done; ++i) {
-      if (previous[i].empty()) {
-        fs::remove(files[i]->final_path(), ec);
-      } else {
+      if (!previous[i].empty()) {
         fs::rename(previous[i], files[i]->final_path(), ec);
-        if (!ec) previous[i].clear();
+        // Not put back: the earlier file stays under its second name, its
+        // only copy, and the new one goes, so no set mixes the two runs.
+        previous[i].clear();
+        if (!ec) continue;
       }
+      fs::remove(files[i]->final_path(), ec);
     }
     drop_previous();
     throw;
@@ -332,6 +336,16 @@ void check_can_create(const std::string& path) {
     }
     if (folder.empty()) folder = ".";
     probe = folder / (".hitchpilot-probe" + suffix);
+    // The folders still to be made, and the file's temporary, must each be
+    // a name the file system takes.
+    const long name_max = ::pathconf(folder.c_str(), _PC_NAME_MAX);
+    const fs::path missing = target.lexically_relative(folder);
+    std::size_t left = static_cast<std::size_t>(std::distance(missing.begin(), missing.end()));
+    for (const fs::path& part : missing) {
+      const std::size_t length = part.native().size() + (--left == 0 ? suffix.size() : 0);
+      if (name_max > 0 && length > static_cast<std::size_t>(name_max))
+        throw std::runtime_error("cannot create a file there: " + errno_text(ENAMETOOLONG));
+    }
   }
   const detail::PendingPath pending(probe, detail::PendingKind::kFile);
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);

@@ -37,10 +37,12 @@ struct TrackingParams {
   /// Speed magnitude of a forward correction maneuver, as a fraction of cruise.
   double correction_speed_fraction = 1.0;
   /// Standing past the end of the path by more than this, the vehicle creeps
-  /// back to it instead of finishing, steering held, from up to
-  /// max(2 overshoot_tolerance, 0.1 (L2 + |M|)) past it; from farther (a
-  /// hand-over beyond the end), it pulls away and approaches again when an
-  /// end retry is left, else finishes there, the end missed. Sensor and
+  /// back to it instead of finishing, steering held, when the kinematic
+  /// model says that creep turns the articulation by at most 0.15 rad, and
+  /// from at most max(2 overshoot_tolerance, 0.5 (L2 + |M|)) past it; else
+  /// (a hand-over beyond the end, a wheel at a lock) it pulls away and
+  /// approaches again when an end retry is left, or finishes there, the end
+  /// missed. Sensor and
   /// actuator delays make every stop planned from measurements late by
   /// about speed x delay (12 cm at 1.2 m/s and 0.1 s); a dock cannot accept
   /// that. Must exceed the distance a creep-speed stop overshoots by
@@ -197,6 +199,9 @@ class TrackingController : public Controller {
   std::size_t approach_index_;     ///< the final segment again, or npos
   double pull_away_m_ = 0.0;       ///< length of the pull-away leg
   double max_creep_back_m_ = 0.0;  ///< farthest past the end a creep back starts from
+  /// Whether creeping `distance_m` back from `from` with the steering held
+  /// keeps the articulation within reach (the kinematic model; allocation-free).
+  bool creep_back_keeps_articulation(const VehicleState& from, double distance_m) const noexcept;
   int retries_ = 0;                ///< retries started since reset
   bool finished_ = false;
   bool end_within_tolerance_ = false;  ///< the final judgement, once finished_

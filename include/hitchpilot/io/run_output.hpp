@@ -57,10 +57,12 @@ void remove_pending_temporaries() noexcept;
 /// of a library (a BLAS's workers, say) is raised again when they are done.
 void install_interrupt_cleanup() noexcept;
 
-/// For a program with a handler of its own: call this first in the handler
-/// and return at once when it is true. Then a set of renames is being made
-/// whole, and the signal is sent to the process again when it is.
-/// Async-signal-safe.
+/// For a program with a handler of its own that ends the process: call this
+/// first in the handler and return at once when it is true. Then a set of
+/// renames is being made whole, and the signal is sent to the process again
+/// when it is. When it is false the handler must end the process (after
+/// remove_pending_temporaries()): a set that would start meanwhile waits for
+/// that end. Async-signal-safe.
 bool defer_interrupt(int sig) noexcept;
 
 /// Name of the optional copy of the scenario in a run folder (the spec allows
