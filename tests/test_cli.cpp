@@ -487,6 +487,15 @@ TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
   EXPECT_EQ(l.status, 1) << l.err;
   EXPECT_NE(l.err.find(": cannot create a file there: File name too long"), std::string::npos) << l.err;
   EXPECT_FALSE(fs::exists(tmp.path() / "new"));
+  // Out of a folder still to be made and on into /proc: judged where it lands.
+  std::string climbing = (tmp.path() / "new").string();
+  for (const auto& part : tmp.path()) if (part != "/") climbing += "/..";
+  climbing += "/../proc/hitchpilot-report.html";
+  const CliResult c = run_cli({"run", scenario.string(), "-q", "--out", out.string(), "--report", climbing}, tmp.path());
+  EXPECT_EQ(c.status, 1) << climbing << ": " << c.err;
+  EXPECT_NE(c.err.find("cannot create a file there"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(tmp.path() / "new"));
   // The trial leaves nothing where it succeeds either.
   const fs::path work = tmp.path() / "work", fine = work / "fine";
   fs::create_directory(work);

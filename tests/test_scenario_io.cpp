@@ -906,9 +906,10 @@ TEST(ScenarioIo, AFailedWriteLeavesTheFolderAsItWas) {
   const fs::path out = tmp.path() / "out";
   hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "old a"}, {"b.json", "old b"}});
   fs::create_directory(out / "c.json");
-  // The second name of a.csv, left by a killed process of this pid: stale.
-  const fs::path stale = out / ("a.csv.old." + std::to_string(static_cast<long>(::getpid())));
-  std::ofstream(stale) << "stale";
+  // A second name of a.csv taken already (a killed process of this pid, an
+  // earlier file a failed put-back kept): never reused, never removed.
+  const fs::path taken = out / ("a.csv.old." + std::to_string(static_cast<long>(::getpid())));
+  std::ofstream(taken) << "kept";
   EXPECT_THROW(hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "new a"}, {"b.json", "new b"},
                                                                      {"c.json", "new c"}}),
                std::runtime_error);
@@ -917,16 +918,19 @@ TEST(ScenarioIo, AFailedWriteLeavesTheFolderAsItWas) {
   std::vector<std::string> left;
   for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", "b.json", "c.json"}));
+  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", taken.filename().string(), "b.json", "c.json"}));
   EXPECT_TRUE(fs::is_empty(out / "c.json"));
-  // A write that succeeds replaces them and leaves no second name behind.
+  EXPECT_EQ(read_text(taken), "kept");
+  // A write that succeeds replaces them and leaves no second name of its own behind.
   fs::remove(out / "c.json");
   hitchpilot::io::write_files_atomically(out.string(), {{"a.csv", "new a"}, {"b.json", "new b"}});
   EXPECT_EQ(read_text(out / "a.csv"), "new a");
+  EXPECT_EQ(read_text(out / "b.json"), "new b");
   left.clear();
   for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", "b.json"}));
+  EXPECT_EQ(left, (std::vector<std::string>{"a.csv", taken.filename().string(), "b.json"}));
+  EXPECT_EQ(read_text(taken), "kept");
 }
 
 TEST(ScenarioIo, RealRunWritesOneRowPerStep) {

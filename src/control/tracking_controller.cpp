@@ -287,7 +287,10 @@ bool TrackingController::creep_back_keeps_articulation(const VehicleState& from,
   VehicleState x = from;
   for (int k = 0; k < steps; ++k) {
     x = euler_step(g_, x, body_trig(x), gear, curvature, step_m);
-    if (!(std::abs(x.articulation_rad - from.articulation_rad) <= kCreepBackArticulationRad)) return false;
+    // Turned by no more than the budget, and not out of the safe range.
+    if (!(std::abs(x.articulation_rad - from.articulation_rad) <= kCreepBackArticulationRad &&
+          std::abs(x.articulation_rad) < max_articulation_rad_))
+      return false;
   }
   return true;
 }

@@ -257,6 +257,9 @@ class TempFolder {
  public:
   explicit TempFolder(const fs::path& parent) {
     std::string templ = (parent / ".hitchpilot-plot-XXXXXX").string();
+    // Made and registered with no interrupt between the two (mkdtemp picks
+    // the name, so it cannot be registered before).
+    const detail::SignalsHeld held;
     if (!::mkdtemp(templ.data()))
       throw std::runtime_error("cannot create a temporary folder in " + parent.string() + ": " +
                                std::strerror(errno));

@@ -101,9 +101,14 @@ class TempFile {
     // The pid keeps two concurrent runs into one folder from sharing a temporary.
     temp_ = final_;
     temp_ += ".tmp." + std::to_string(static_cast<long>(::getpid()));
-    // Tracked before it exists: an interrupt between the two leaves nothing either.
-    pending_ = detail::PendingPath(temp_, detail::PendingKind::kFile);
-    file_ = std::fopen(temp_.c_str(), "wb");
+    // Tracked before it exists, in a section: an interrupt between the two,
+    // or a handler on another thread removing the temporaries meanwhile,
+    // leaves nothing either.
+    {
+      const detail::SignalsHeld held;
+      pending_ = detail::PendingPath(temp_, detail::PendingKind::kFile);
+      file_ = std::fopen(temp_.c_str(), "wb");
+    }
     if (!file_) throw std::runtime_error("cannot create " + temp_.string() + ": " + errno_text(errno));
   }
   TempFile(const TempFile&) = delete;
@@ -238,8 +243,9 @@ void in_output_folder(const std::string& dir, Body&& body) {
 void commit_all(std::vector<TempFile*> files) {
   const detail::SignalsHeld held;
   // The files the set replaces, kept under a second name until it is whole:
-  // a hard link, so the final name is never missing in between. Where one
-  // cannot be made (a file system without links), that file is not restored.
+  // a hard link, so the final name is never missing in between, or a copy
+  // where the file system has no links. A name taken already (an earlier
+  // file a failed put-back kept) is never reused.
   std::vector<fs::path> previous(files.size());
   auto drop_previous = [&previous] {
     std::error_code ec;
@@ -247,28 +253,56 @@ void commit_all(std::vector<TempFile*> files) {
       if (!p.empty()) fs::remove(p, ec);
   };
   std::size_t done = 0;
-  try {
-    const std::string suffix = ".old." + std::to_string(static_cast<long>(::getpid()));
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      fs::path keep = files[i]->final_path();
-      keep += suffix;
-      ::unlink(keep.c_str());  // left by a process of the same pid that was killed here
-      if (::link(files[i]->final_path().c_str(), keep.c_str()) == 0) previous[i] = std::move(keep);
-    }
-    for (; done < files.size(); ++done) files[done]->commit();
-  } catch (...) {
+  // Puts back what the renames so far replaced; says which earlier file
+  // could not be, and where it is kept.
+  auto undo = [&] {
     std::error_code ec;
+    std::string kept;
     for (std::size_t i = 0; i < done; ++i) {
       if (!previous[i].empty()) {
         fs::rename(previous[i], files[i]->final_path(), ec);
         // Not put back: the earlier file stays under its second name, its
         // only copy, and the new one goes, so no set mixes the two runs.
+        if (ec) kept += "; the earlier " + files[i]->final_path().string() + " is kept as " + previous[i].string();
         previous[i].clear();
         if (!ec) continue;
       }
       fs::remove(files[i]->final_path(), ec);
     }
     drop_previous();
+    return kept;
+  };
+  try {
+    const std::string pid = std::to_string(static_cast<long>(::getpid()));
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      const fs::path& final_path = files[i]->final_path();
+      std::error_code ec;
+      const fs::file_status st = fs::symlink_status(final_path, ec);
+      if (!fs::exists(st)) continue;  // nothing to replace
+      // Found before anything moves, so the set is refused whole.
+      if (fs::is_directory(st)) throw std::runtime_error("cannot replace " + final_path.string() + ": it is a folder");
+      for (int n = 0; n < 100 && previous[i].empty(); ++n) {
+        fs::path keep = final_path;
+        keep += ".old." + pid + (n ? "." + std::to_string(n) : std::string());
+        if (::link(final_path.c_str(), keep.c_str()) == 0) {
+          previous[i] = std::move(keep);
+        } else if (errno != EEXIST) {
+          if (!fs::copy_file(final_path, keep, ec))
+            throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: " +
+                                     (ec ? ec.message() : std::string("copy failed")));
+          previous[i] = std::move(keep);
+        }
+      }
+      if (previous[i].empty())
+        throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: no free name");
+    }
+    for (; done < files.size(); ++done) files[done]->commit();
+  } catch (const std::exception& e) {
+    const std::string kept = undo();
+    if (kept.empty()) throw;
+    throw std::runtime_error(e.what() + kept);
+  } catch (...) {
+    (void)undo();
     throw;
   }
   drop_previous();
@@ -318,9 +352,32 @@ void write_run_output(const RunResult& run, const std::string& dir, std::string_
   write_run_files(run, dir, &scenario_json_text);
 }
 
+namespace {
+
+// `p` as the writers will reach it: its existing part as written (the
+// system follows any links in it), the rest with its ".." taken lexically,
+// as MadeFolders makes it ("new/../../x" makes "new", then writes in "../x").
+fs::path as_reached(const fs::path& p) {
+  fs::path existing, rest;
+  std::error_code ec;
+  for (const fs::path& part : p) {
+    if (rest.empty()) {
+      const fs::path next = existing / part;
+      if (fs::exists(fs::symlink_status(next, ec))) {
+        existing = next;
+        continue;
+      }
+    }
+    rest /= part;
+  }
+  return rest.empty() ? p : existing / rest.lexically_normal();
+}
+
+}  // namespace
+
 void check_can_create(const std::string& path) {
   if (path.empty()) throw std::runtime_error("cannot create a file there: empty path");
-  const fs::path target(path);
+  const fs::path target = as_reached(path);
   fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   std::error_code ec;
   const std::string suffix = ".tmp." + std::to_string(static_cast<long>(::getpid()));

@@ -38,12 +38,12 @@ struct TrackingParams {
   double correction_speed_fraction = 1.0;
   /// Standing past the end of the path by more than this, the vehicle creeps
   /// back to it instead of finishing, steering held, when the kinematic
-  /// model says that creep turns the articulation by at most 0.15 rad, and
-  /// from at most max(2 overshoot_tolerance, 0.5 (L2 + |M|)) past it; else
-  /// (a hand-over beyond the end, a wheel at a lock) it pulls away and
-  /// approaches again when an end retry is left, or finishes there, the end
-  /// missed. Sensor and
-  /// actuator delays make every stop planned from measurements late by
+  /// model says that creep turns the articulation by at most 0.15 rad and
+  /// not out of the safe range, and from at most
+  /// max(2 overshoot_tolerance, 0.5 (L2 + |M|)) past it; else (a hand-over
+  /// beyond the end, a wheel at a lock) it pulls away and approaches again
+  /// when an end retry is left, or finishes there, the end missed. Sensor
+  /// and actuator delays make every stop planned from measurements late by
   /// about speed x delay (12 cm at 1.2 m/s and 0.1 s); a dock cannot accept
   /// that. Must exceed the distance a creep-speed stop overshoots by
   /// (creep x delay), or it hunts.

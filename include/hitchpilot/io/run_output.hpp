@@ -61,8 +61,10 @@ void install_interrupt_cleanup() noexcept;
 /// first in the handler and return at once when it is true. Then a set of
 /// renames is being made whole, and the signal is sent to the process again
 /// when it is. When it is false the handler must end the process (after
-/// remove_pending_temporaries()): a set that would start meanwhile waits for
-/// that end. Async-signal-safe.
+/// remove_pending_temporaries(), with SIG_DFL and raise(), or _exit()): a
+/// write that would start meanwhile waits for that end, so a handler that
+/// returns instead (setting a flag for main, say) leaves every later write
+/// waiting. Async-signal-safe.
 bool defer_interrupt(int sig) noexcept;
 
 /// Name of the optional copy of the scenario in a run folder (the spec allows
