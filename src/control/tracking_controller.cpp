@@ -428,9 +428,10 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
   // The speed command moves from the previous command by at most one control
   // period's worth of acceleration: the first call counts as one 20 ms
   // period, and a longer period or a pause (a safe stop, the end's settle
-  // window) as at most 0.1 s, a 10 Hz loop's. Ramping from the command, not the measurement, keeps an
-  // overspeed the plant did not ask for (a loaded trailer pushing the tractor)
-  // out of the command: the speed loop below brakes it instead of following it.
+  // window) as at most 0.1 s, a 10 Hz loop's. Ramping from the command, not
+  // the measurement, keeps an overspeed the plant did not ask for (a loaded
+  // trailer pushing the tractor) out of the command: the speed loop below
+  // brakes it instead of following it.
   // The same sample again (a 10 Hz localisation read by a 50 Hz loop): no
   // time has passed, so the command does not move. A time that went back,
   // or another sample at the same time, counts as one period, as the first
