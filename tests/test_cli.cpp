@@ -412,6 +412,38 @@ TEST(Cli, AnInterruptedPlotLeavesNoWorkingFolder) {
   EXPECT_FALSE(fs::exists(figures));
 }
 
+// What a forked child wrote to the pipe it is given, and how it ended.
+// `body` runs in the child, which _exit(0)s after it unless it ended before.
+struct ChildEnd {
+  std::string marks;
+  int status = 0;
+};
+template <typename Body>
+ChildEnd in_child(Body&& body) {
+  ChildEnd end;
+  int fds[2];
+  if (::pipe(fds) != 0) {
+    ADD_FAILURE() << "pipe";
+    return end;
+  }
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ADD_FAILURE() << "fork";
+    return end;
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    body(fds[1]);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  char c;
+  while (::read(fds[0], &c, 1) == 1) end.marks += c;
+  ::close(fds[0]);
+  EXPECT_EQ(::waitpid(pid, &end.status, 0), pid);
+  return end;
+}
+
 // A signal the kernel gives to a thread that does not hold it (a BLAS's
 // worker thread, say) while a set of renames is being made whole: the
 // handler defers it, and the section's end sends it again, which removes
@@ -422,12 +454,7 @@ TEST(InterruptCleanup, ASignalTakenByAnotherThreadWaitsForTheSetOfRenames) {
   TempDir tmp;
   const fs::path temporary = tmp.path() / "out.csv.tmp";
   std::ofstream(temporary) << "half";
-  int marks[2];
-  ASSERT_EQ(::pipe(marks), 0);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(marks[0]);
+  const ChildEnd end = in_child([&temporary](int marks) {
     io::install_interrupt_cleanup();
     const io::detail::PendingPath pending(temporary, io::detail::PendingKind::kFile);
     std::atomic<bool> stop{false};
@@ -441,25 +468,17 @@ TEST(InterruptCleanup, ASignalTakenByAnotherThreadWaitsForTheSetOfRenames) {
       for (int i = 0; i < 10000 && io::detail::deferred_signal() == 0; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       const char mark = io::detail::deferred_signal() == SIGTERM ? 'd' : 'n';
-      (void)!::write(marks[1], &mark, 1);
+      (void)!::write(marks, &mark, 1);
     }
     // The signal sent again ends the process before this wait does.
     for (int i = 0; i < 10000; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    (void)!::write(marks[1], "s", 1);
+    (void)!::write(marks, "s", 1);
     stop.store(true);
     worker.join();
-    ::_exit(0);
-  }
-  ::close(marks[1]);
-  std::string seen;
-  char c;
-  while (::read(marks[0], &c, 1) == 1) seen += c;
-  ::close(marks[0]);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  EXPECT_EQ(seen, "d") << "d: deferred while held; n: not deferred; s: survived the section's end";
-  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status);
-  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  });
+  EXPECT_EQ(end.marks, "d") << "d: deferred while held; n: not deferred; s: survived the section's end";
+  ASSERT_TRUE(WIFSIGNALED(end.status)) << "exit status " << WEXITSTATUS(end.status);
+  EXPECT_EQ(WTERMSIG(end.status), SIGTERM);
   EXPECT_FALSE(fs::exists(temporary));
 }
 
@@ -516,33 +535,20 @@ TEST(Cli, AReportOrOutputThatCannotBeCreatedIsRefusedBeforeTheRun) {
 // of its temporaries. In a child process, which _exit()s.
 TEST(InterruptCleanup, ASetOfRenamesDoesNotStartWhileAHandlerEndsTheProcess) {
   namespace io = hitchpilot::io;
-  int marks[2];
-  ASSERT_EQ(::pipe(marks), 0);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(marks[0]);
+  const ChildEnd end = in_child([](int marks) {
     // What a handler does first: nothing held, so the process is its to end.
     const char first = io::defer_interrupt(SIGTERM) ? 'd' : 'e';
-    (void)!::write(marks[1], &first, 1);
-    std::thread renamer([fd = marks[1]] {
+    (void)!::write(marks, &first, 1);
+    std::thread renamer([marks] {
       const io::detail::SignalsHeld held;
-      (void)!::write(fd, "x", 1);  // the set's renames would run here
+      (void)!::write(marks, "x", 1);  // the set's renames would run here
     });
     renamer.detach();
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    (void)!::write(marks[1], "w", 1);
-    ::_exit(0);
-  }
-  ::close(marks[1]);
-  std::string seen;
-  char c;
-  while (::read(marks[0], &c, 1) == 1) seen += c;
-  ::close(marks[0]);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  EXPECT_EQ(seen, "ew") << "e: the handler ends the process; x: a set started anyway; w: waited";
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    (void)!::write(marks, "w", 1);
+  });
+  EXPECT_EQ(end.marks, "ew") << "e: the handler ends the process; x: a set started anyway; w: waited";
+  EXPECT_TRUE(WIFEXITED(end.status) && WEXITSTATUS(end.status) == 0);
 }
 
 TEST(Cli, AReportOverTheRunsOwnFilesOrUnderAFileIsRefusedBeforeTheRun) {
