@@ -1004,8 +1004,7 @@ std::string read_scenario_text(const std::string& path) {
 Scenario load_scenario_file(const std::string& path) { return parse_scenario(read_scenario_text(path), path); }
 
 ScenarioError::ScenarioError(std::string file, std::string field, const std::string& reason)
-    : std::runtime_error(detail::printable(file, /*keep_utf8=*/true) + ": " + detail::printable(field, true) + ": " +
-                         reason),
+    : std::runtime_error(detail::file_field_message(file, field, reason)),
       file_(std::move(file)),
       field_(std::move(field)) {}
 

@@ -23,8 +23,7 @@
 namespace hitchpilot::io {
 
 SweepSpecError::SweepSpecError(std::string file, std::string field, const std::string& reason)
-    : std::runtime_error(detail::printable(file, /*keep_utf8=*/true) + ": " + detail::printable(field, true) + ": " +
-                         reason),
+    : std::runtime_error(detail::file_field_message(file, field, reason)),
       file_(std::move(file)),
       field_(std::move(field)) {}
 

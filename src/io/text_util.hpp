@@ -26,6 +26,12 @@ inline std::string printable(std::string_view s, bool keep_utf8) {
   return out;
 }
 
+// "FILE: FIELD: reason", the form of every refusal of an input file; the
+// file and field (a key is the file's text) printable.
+inline std::string file_field_message(std::string_view file, std::string_view field, std::string_view reason) {
+  return printable(file, /*keep_utf8=*/true) + ": " + printable(field, true) + ": " + std::string(reason);
+}
+
 // The position and the reason, without nlohmann's "[json.exception.parse_error.101] "
 // tag (the library's error number means nothing to a user); printable, since
 // the message quotes the bytes last read.
