@@ -77,6 +77,7 @@ add_library(hitchpilot_io
   src/io/scenario_json.cpp
   src/io/run_output.cpp
   src/io/interrupt_cleanup.cpp
+  src/io/file_set.cpp
   src/io/comparison_output.cpp
   src/io/sweep_io.cpp
 )

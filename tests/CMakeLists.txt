@@ -34,6 +34,8 @@ hitchpilot_test(test_articulation_plan test_articulation_plan.cpp)
 
 # I/O and CLI (maintained with src/io and apps/cli)
 hitchpilot_test(test_scenario_io test_scenario_io.cpp)
+# src/io's file_set.hpp: replacing a set of files, with a rename that fails on cue.
+target_include_directories(test_scenario_io PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
 hitchpilot_test(test_cli test_cli.cpp)
 add_dependencies(test_cli hitchpilot_cli)
 # src/io's interrupt_cleanup.hpp: the held sections the writers rename in.

@@ -3,11 +3,15 @@
 // `run --report` as a user runs them, and the progress display.
 // (The report in a real browser: tests/browser/report_browser.mjs.)
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <linux/fs.h>
+#include <sys/ioctl.h>
 #include <stdlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -524,6 +528,60 @@ TEST(PlotFigures, APrefixIsPartOfAFileNameAndTheSixAreReplacedTogether) {
     ++entries;
   }
   EXPECT_EQ(entries, 1u);
+}
+
+namespace {
+// Sets or clears the file system's immutable flag (root, on ext4 and the
+// like): a rename onto an immutable file fails, the one real failure of a
+// rename after the writers' checks. False where it cannot be set.
+bool set_immutable(const fs::path& p, bool on) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK);
+  if (fd < 0) return false;
+  int flags = 0;
+  bool ok = ::ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0;
+  if (ok) {
+    flags = on ? (flags | FS_IMMUTABLE_FL) : (flags & ~FS_IMMUTABLE_FL);
+    ok = ::ioctl(fd, FS_IOC_SETFLAGS, &flags) == 0;
+  }
+  ::close(fd);
+  return ok;
+}
+}  // namespace
+
+TEST(PlotFigures, AFigureThatCannotBeReplacedLeavesTheEarlierSixAsTheyWere) {
+  // An earlier plot's six figures; a second plot (another title, so other
+  // bytes) whose rename onto one of them fails: whichever fails, the
+  // figures renamed before it are put back and the six are the earlier ones.
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "run", figures = tmp.path() / "figures";
+  make_run(kShortScenario, dir);
+  ASSERT_EQ(run_cli({"plot", dir.string(), "--out", figures.string(), "--title", "earlier"}, tmp.path()).status, 0);
+  std::vector<std::string> names;
+  std::vector<std::string> earlier;
+  for (const auto& e : fs::directory_iterator(figures)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  ASSERT_EQ(names.size(), 6u);
+  for (const std::string& n : names) earlier.push_back(read_text(figures / n));
+  if (!set_immutable(figures / names[0], true)) GTEST_SKIP() << "cannot set the immutable flag here (not root?)";
+  ASSERT_TRUE(set_immutable(figures / names[0], false));
+  for (const std::string& locked : names) {
+    ASSERT_TRUE(set_immutable(figures / locked, true));
+    const CliResult r = run_cli({"plot", dir.string(), "--out", figures.string(), "--title", "later"}, tmp.path());
+    ASSERT_TRUE(set_immutable(figures / locked, false));
+    EXPECT_EQ(r.status, 1) << locked;
+    EXPECT_NE(r.err.find((figures / locked).string()), std::string::npos) << r.err;
+    std::vector<std::string> now;
+    for (const auto& e : fs::directory_iterator(figures)) now.push_back(e.path().filename().string());
+    std::sort(now.begin(), now.end());
+    EXPECT_EQ(now, names) << "locked " << locked;  // no second name, no working folder left
+    for (std::size_t i = 0; i < names.size(); ++i)
+      EXPECT_EQ(read_text(figures / names[i]), earlier[i]) << names[i] << " after a failure at " << locked;
+  }
+  // Nothing locked: the later six replace the earlier ones.
+  ASSERT_EQ(run_cli({"plot", dir.string(), "--out", figures.string(), "--title", "later"}, tmp.path()).status, 0);
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < names.size(); ++i) changed += read_text(figures / names[i]) != earlier[i];
+  EXPECT_EQ(changed, names.size());
 }
 
 TEST(ReportCli, TheReportNeverReplacesWhatItReads) {

@@ -19,6 +19,7 @@
 #include "hitchpilot/io/scenario_json.hpp"
 #include "hitchpilot/sim/simulation.hpp"
 
+#include "file_set.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -931,6 +932,89 @@ TEST(ScenarioIo, AFailedWriteLeavesTheFolderAsItWas) {
   std::sort(left.begin(), left.end());
   EXPECT_EQ(left, (std::vector<std::string>{"a.csv", taken.filename().string(), "b.json"}));
   EXPECT_EQ(read_text(taken), "kept");
+}
+
+namespace {
+// A rename that fails on cue: the move_all_or_none call's n-th rename (from
+// 0), and every put-back from a second name when told to.
+int g_rename_calls = 0, g_fail_at = -1;
+bool g_fail_put_back = false;
+void rename_failing_on_cue(const fs::path& from, const fs::path& to, std::error_code& ec) {
+  const int call = g_rename_calls++;
+  const bool put_back = from.filename().string().find(".old.") != std::string::npos;
+  if (call == g_fail_at || (put_back && g_fail_put_back)) {
+    ec = std::make_error_code(std::errc::io_error);
+    return;
+  }
+  fs::rename(from, to, ec);
+}
+
+std::vector<std::string> names_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+}  // namespace
+
+TEST(FileSet, AMoveThatFailsHalfwayPutsTheEarlierSetBack) {
+  // Three new files over three earlier ones (the second a new name); the
+  // third rename fails after two have replaced theirs.
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out", work = tmp.path() / "work";
+  fs::create_directories(out), fs::create_directories(work);
+  std::ofstream(out / "a") << "old a";
+  std::ofstream(out / "c") << "old c";
+  for (const char* n : {"a", "b", "c"}) std::ofstream(work / n) << "new " << n;
+  const std::vector<hitchpilot::io::detail::FileMove> moves{
+      {work / "a", out / "a"}, {work / "b", out / "b"}, {work / "c", out / "c"}};
+  g_rename_calls = 0, g_fail_at = 2, g_fail_put_back = false;
+  try {
+    hitchpilot::io::detail::move_all_or_none(moves, rename_failing_on_cue);
+    ADD_FAILURE() << "the failed rename was not reported";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((out / "c").string()), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("kept as"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(g_rename_calls, 3 + 1);  // the three moves tried, one put-back (b replaced nothing)
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"a", "c"}));
+  EXPECT_EQ(read_text(out / "a"), "old a");
+  EXPECT_EQ(read_text(out / "c"), "old c");
+  // The move that never happened leaves its file with its owner.
+  EXPECT_EQ(names_in(work), (std::vector<std::string>{"c"}));
+
+  // The same set, renames working: all three replaced, no second name left.
+  for (const char* n : {"a", "b"}) std::ofstream(work / n) << "new " << n;
+  hitchpilot::io::detail::move_all_or_none(moves);
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"a", "b", "c"}));
+  for (const char* n : {"a", "b", "c"}) EXPECT_EQ(read_text(out / n), std::string("new ") + n);
+}
+
+TEST(FileSet, AFailedPutBackKeepsTheEarlierFileAndSaysWhere) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out", work = tmp.path() / "work";
+  fs::create_directories(out), fs::create_directories(work);
+  for (const char* n : {"a", "b"}) {
+    std::ofstream(out / n) << "old " << n;
+    std::ofstream(work / n) << "new " << n;
+  }
+  g_rename_calls = 0, g_fail_at = 1, g_fail_put_back = true;
+  std::string message;
+  try {
+    hitchpilot::io::detail::move_all_or_none({{work / "a", out / "a"}, {work / "b", out / "b"}},
+                                             rename_failing_on_cue);
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  const fs::path kept = out / ("a.old." + std::to_string(static_cast<long>(::getpid())));
+  EXPECT_NE(message.find("the earlier " + (out / "a").string() + " is kept as " + kept.string()),
+            std::string::npos)
+      << message;
+  // a's new file is gone (no set mixes two runs), its earlier one kept under
+  // the second name the message gives; b was never replaced.
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"a.old." + std::to_string(static_cast<long>(::getpid())), "b"}));
+  EXPECT_EQ(read_text(kept), "old a");
+  EXPECT_EQ(read_text(out / "b"), "old b");
 }
 
 TEST(ScenarioIo, RealRunWritesOneRowPerStep) {

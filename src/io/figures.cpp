@@ -22,6 +22,7 @@
 
 extern char** environ;
 
+#include "file_set.hpp"
 #include "interrupt_cleanup.hpp"
 #include "text_util.hpp"
 
@@ -345,7 +346,6 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   if (options.prefix.find('/') != std::string::npos || has_control_character(options.prefix))
     throw std::invalid_argument("prefix \"" + detail::printable(options.prefix, true) +
                                 "\": must be part of a file name (no '/' or control character)");
-  std::error_code ec;
   // Removed again, while empty, if no figure gets there.
   detail::MadeFolders made(out_dir);
 
@@ -503,20 +503,14 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
   write_text(script, gp.str());
   run_gnuplot(options.gnuplot, script, tmp.at("gnuplot.log"));
 
-  // A target that cannot be replaced (a folder of that name) is found before
-  // any figure moves, so the six are replaced together or not at all.
-  for (const std::string& file : written)
-    if (fs::is_directory(fs::path(out_dir) / file, ec))
-      throw std::runtime_error("cannot replace " + (fs::path(out_dir) / file).string() + ": it is a folder");
+  // The figures replace those of an earlier plot together or not at all.
+  std::vector<detail::FileMove> moves;
   std::vector<std::string> paths;
-  const detail::SignalsHeld held;  // the six renames complete before an interrupt is taken
   for (const std::string& file : written) {
-    const fs::path target = fs::path(out_dir) / file;
-    fs::rename(work / file, target, ec);
-    if (ec) throw std::runtime_error("cannot rename " + (work / file).string() + " to " + target.string() + ": " +
-                                     ec.message());
-    paths.push_back(target.string());
+    moves.push_back({work / file, fs::path(out_dir) / file});
+    paths.push_back(moves.back().to.string());
   }
+  detail::move_all_or_none(moves);
   made.keep();
   return paths;
 }

@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "file_set.hpp"
 #include "interrupt_cleanup.hpp"
 #include "text_util.hpp"
 
@@ -94,7 +95,8 @@ nlohmann::ordered_json stats_json(const ErrorStats& s) {
 
 std::string errno_text(int err) { return std::strerror(err); }
 
-// A file written in full under a temporary name, renamed into place by commit().
+// A file written in full under a temporary name, renamed into place by
+// commit() or, with others as one set, by commit_all().
 class TempFile {
  public:
   TempFile(fs::path final_path) : final_(std::move(final_path)) {
@@ -136,15 +138,22 @@ class TempFile {
     if (!ok || !closed) throw std::runtime_error("cannot write " + temp_.string() + ": " + errno_text(err));
   }
 
+  /// Renames this file alone into place (one rename: atomic without help).
   void commit() {
     std::error_code ec;
     fs::rename(temp_, final_, ec);
     if (ec) throw std::runtime_error("cannot rename " + temp_.string() + " to " + final_.string() + ": " +
                                      ec.message());
+    moved();
+  }
+
+  /// Called once the file is under its final name: it is no longer ours to remove.
+  void moved() noexcept {
     committed_ = true;
     pending_.release();
   }
 
+  const fs::path& temp_path() const { return temp_; }
   const fs::path& final_path() const { return final_; }
 
  private:
@@ -236,76 +245,17 @@ void in_output_folder(const std::string& dir, Body&& body) {
   made.keep();
 }
 
-// Renames every finished temporary into place; if one rename fails, the files
-// already renamed are undone, so the new set appears whole or not at all and
-// a previous set in the folder stays as it was. An interrupt waits until the
-// renames are done.
-void commit_all(std::vector<TempFile*> files) {
+// Renames every finished temporary into place, the set whole or not at all
+// (detail::move_all_or_none).
+void commit_all(const std::vector<TempFile*>& files) {
+  std::vector<detail::FileMove> moves;
+  moves.reserve(files.size());
+  for (const TempFile* f : files) moves.push_back({f->temp_path(), f->final_path()});
+  // One section for the moves and the end of their tracking: an interrupt
+  // between the two finds nothing of ours under the temporary names.
   const detail::SignalsHeld held;
-  // The files the set replaces, kept under a second name until it is whole:
-  // a hard link, so the final name is never missing in between, or a copy
-  // where the file system has no links. A name taken already (an earlier
-  // file a failed put-back kept) is never reused.
-  std::vector<fs::path> previous(files.size());
-  auto drop_previous = [&previous] {
-    std::error_code ec;
-    for (const fs::path& p : previous)
-      if (!p.empty()) fs::remove(p, ec);
-  };
-  std::size_t done = 0;
-  // Puts back what the renames so far replaced; says which earlier file
-  // could not be, and where it is kept.
-  auto undo = [&] {
-    std::error_code ec;
-    std::string kept;
-    for (std::size_t i = 0; i < done; ++i) {
-      if (!previous[i].empty()) {
-        fs::rename(previous[i], files[i]->final_path(), ec);
-        // Not put back: the earlier file stays under its second name, its
-        // only copy, and the new one goes, so no set mixes the two runs.
-        if (ec) kept += "; the earlier " + files[i]->final_path().string() + " is kept as " + previous[i].string();
-        previous[i].clear();
-        if (!ec) continue;
-      }
-      fs::remove(files[i]->final_path(), ec);
-    }
-    drop_previous();
-    return kept;
-  };
-  try {
-    const std::string pid = std::to_string(static_cast<long>(::getpid()));
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      const fs::path& final_path = files[i]->final_path();
-      std::error_code ec;
-      const fs::file_status st = fs::symlink_status(final_path, ec);
-      if (!fs::exists(st)) continue;  // nothing to replace
-      // Found before anything moves, so the set is refused whole.
-      if (fs::is_directory(st)) throw std::runtime_error("cannot replace " + final_path.string() + ": it is a folder");
-      for (int n = 0; n < 100 && previous[i].empty(); ++n) {
-        fs::path keep = final_path;
-        keep += ".old." + pid + (n ? "." + std::to_string(n) : std::string());
-        if (::link(final_path.c_str(), keep.c_str()) == 0) {
-          previous[i] = std::move(keep);
-        } else if (errno != EEXIST) {
-          if (!fs::copy_file(final_path, keep, ec))
-            throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: " +
-                                     (ec ? ec.message() : std::string("copy failed")));
-          previous[i] = std::move(keep);
-        }
-      }
-      if (previous[i].empty())
-        throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: no free name");
-    }
-    for (; done < files.size(); ++done) files[done]->commit();
-  } catch (const std::exception& e) {
-    const std::string kept = undo();
-    if (kept.empty()) throw;
-    throw std::runtime_error(e.what() + kept);
-  } catch (...) {
-    (void)undo();
-    throw;
-  }
-  drop_previous();
+  detail::move_all_or_none(moves);
+  for (TempFile* f : files) f->moved();
 }
 
 void write_set(const fs::path& root, const std::vector<std::pair<std::string, std::string>>& files) {
