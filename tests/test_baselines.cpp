@@ -138,6 +138,29 @@ TEST(Comparison, ASolversCountsAreInBothFiles) {
       << md;
 }
 
+TEST(Comparison, ANameWithCommasQuotesAndLineBreaksStaysOneCsvField) {
+  std::vector<ComparisonRow> rows{compare_one(line(Direction::kForward, 0.3), "stanley", "")};
+  rows[0].summary.scenario = "dock, \"rear\"\nline2";
+  const std::string csv = io::comparison_csv(rows);
+  // RFC 4180: the field quoted, its quotes doubled, the line break inside.
+  const std::string row = csv.substr(csv.find('\n') + 1);
+  EXPECT_EQ(row.rfind("\"dock, \"\"rear\"\"\nline2\",stanley,kinematic,", 0), 0u) << row;
+  // The record has the header's fields, counted outside quotes.
+  const std::string header = csv.substr(0, csv.find('\n'));
+  const auto header_fields = std::count(header.begin(), header.end(), ',') + 1;
+  long fields = 1;
+  bool quoted = false;
+  for (const char c : row.substr(0, row.size() - 1)) {
+    if (c == '"') quoted = !quoted;
+    if (c == ',' && !quoted) ++fields;
+    EXPECT_FALSE(c == '\n' && !quoted) << "a line break outside quotes ends the record early";
+  }
+  EXPECT_EQ(fields, header_fields);
+  // A plain name stays as it is.
+  rows[0].summary.scenario = "line";
+  EXPECT_NE(io::comparison_csv(rows).find("\nline,stanley,"), std::string::npos);
+}
+
 TEST(Comparison, RmsRateOfARamp) {
   EXPECT_DOUBLE_EQ(rms_rate({0.0, 1.0, 2.0}, {0.0, 0.5, 1.0}), 0.5);
   EXPECT_DOUBLE_EQ(rms_rate({0.0}, {1.0}), 0.0);

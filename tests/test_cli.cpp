@@ -671,6 +671,14 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
       tmp.path());
   EXPECT_EQ(twice.status, 2);
   EXPECT_NE(twice.err.find("--controllers: \"stanley\" is named twice"), std::string::npos) << twice.err;
+  // Two files of one name: their rows and tables could not be told apart.
+  const fs::path twin = write_file(tmp.path(), "twin.json", kGoodScenario);
+  const CliResult same_name =
+      run_cli({"compare", scenario.string(), twin.string(), "--out", (tmp.path() / "c").string()}, tmp.path());
+  EXPECT_EQ(same_name.status, 2);
+  EXPECT_NE(same_name.err.find(twin.string() + ": name: \"cli-line\" is also the name of " + scenario.string()),
+            std::string::npos)
+      << same_name.err;
   const CliResult no_plant =
       run_cli({"compare", scenario.string(), "--plant", "", "--out", (tmp.path() / "c").string()}, tmp.path());
   EXPECT_EQ(no_plant.status, 2);

@@ -81,6 +81,13 @@ int compare_command(const CompareOptions& o) {
   for (const std::string& f : o.scenarios) {
     try {
       scenarios.push_back(hitchpilot::io::load_scenario_file(f));
+      // The tables and rows are told apart by the scenario's name alone.
+      for (std::size_t j = 0; j + 1 < scenarios.size(); ++j)
+        if (scenarios[j].name == scenarios.back().name) {
+          print_error(f + ": name: \"" + hitchpilot::io::printable_text(scenarios.back().name) + "\" is also the name of " +
+                      o.scenarios[j] + "; the comparison keys its rows and tables on it: give each scenario its own");
+          return kExitInvalidInput;
+        }
       // Each controller (and the plant) on this file, as `run --controller` checks it.
       for (const std::string& c : controllers) {
         hitchpilot::Scenario sc = scenarios.back();
@@ -156,7 +163,9 @@ void add_compare_command(CLI::App& app, Action& action) {
                           "time median/p99 in us, and for a controller with a solver (nmpc) its solves, failed\n"
                           "solves and solves stopped at the iteration limit) and DIR/comparison.md (the same as\n"
                           "one Markdown table per scenario, the solver's counts under it), and prints the Markdown. Runs are sequential so call times are not\n"
-                          "disturbed by each other. Progress is shown on a terminal.\n") +
+                          "disturbed by each other. Progress is shown on a terminal. Rows and tables are keyed on each\n"
+                          "scenario's name, so two files of one name are refused; the CSV is RFC 4180 (a name with a comma,\n"
+                          "quote or line break is quoted).\n") +
               kUnitsText + kExitCodesText +
               "\nExample:\n  hitchpilot compare scenarios/*.json --controllers lombard2026,pure-pursuit-trailer "
               "--out out/compare\n");

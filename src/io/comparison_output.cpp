@@ -33,8 +33,12 @@ std::string comparison_csv(const std::vector<ComparisonRow>& rows) {
       "steer_rate_rms,step_time_median_us,step_time_p99_us,solver_solves,solver_failures,solver_not_converged\n";
   for (const ComparisonRow& r : rows) {
     const RunSummary& s = r.summary;
-    out += s.scenario + "," + s.controller + "," + s.plant + "," + (s.reached_end ? "true" : "false") + "," +
-           (s.jackknifed ? "true" : "false") + "," + s.end_reason + "," + fmt("%.3f", s.sim_time_s) + "," +
+    // The name is any JSON string: commas, quotes and line breaks are quoted.
+    detail::append_csv_field(out, s.scenario);
+    out += "," + s.controller + "," + s.plant + "," + (s.reached_end ? "true" : "false") + "," +
+           (s.jackknifed ? "true" : "false") + ",";
+    detail::append_csv_field(out, s.end_reason);
+    out += "," + fmt("%.3f", s.sim_time_s) + "," +
            std::to_string(s.corrections);
     for (const ErrorStats* e : {&s.lateral_error, &s.heading_error})
       for (double v : {e->rms, e->max_abs, e->steady_state, e->final_abs}) out += "," + fmt("%.6g", v);

@@ -370,16 +370,6 @@ void put_number(std::string& out, double v) {
   out.append(buf, r.ptr);
 }
 
-void put_text(std::string& out, const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos && (s.empty() || (s.front() != ' ' && s.back() != ' '))) {
-    out += s;
-    return;
-  }
-  out += '"';
-  for (const char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  out += '"';
-}
-
 // Column name, then how to write and read it: one table, so the writer and
 // the reader cannot disagree on the order.
 struct Column {
@@ -598,7 +588,7 @@ std::string runs_csv(const std::vector<SweepRow>& rows) {
         case Column::kInt: out += std::to_string(r.*c.integer); break;
         case Column::kDouble: put_number(out, c.stats ? (r.*c.stats).*c.stat : r.*c.number); break;
         case Column::kBool: out += r.*c.flag ? "true" : "false"; break;
-        case Column::kText: put_text(out, r.*c.text); break;
+        case Column::kText: detail::append_csv_field(out, r.*c.text); break;
       }
     }
     out += '\n';

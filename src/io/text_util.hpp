@@ -42,4 +42,20 @@ inline std::string parse_error_reason(const nlohmann::json::parse_error& e) {
   return printable(why, false);
 }
 
+/// Appends `s` as one RFC 4180 field: as it is when it can be, else quoted
+/// with its quotes doubled (a comma, quote or line break in it, or a space at
+/// either end, which some readers trim).
+inline void append_csv_field(std::string& out, std::string_view s) {
+  if (s.find_first_of(",\"\r\n") == std::string_view::npos && (s.empty() || (s.front() != ' ' && s.back() != ' '))) {
+    out += s;
+    return;
+  }
+  out += '"';
+  for (const char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+}
+
 }  // namespace hitchpilot::io::detail
