@@ -22,7 +22,8 @@ namespace {
 
 // ---- derivatives ------------------------------------------------------------
 
-nmpc::Transcription make_transcription(bool curvature_corrected, double control_offset) {
+nmpc::Transcription make_transcription(bool curvature_corrected, double control_offset,
+                                       double articulation_bound_rad = 1.0) {
   nmpc::Transcription::Config c;
   c.geometry = VehicleGeometry{};
   c.geometry.hitch_offset_m = 0.4;  // a visible off-axle hitch term
@@ -30,9 +31,9 @@ nmpc::Transcription make_transcription(bool curvature_corrected, double control_
   c.step_s = 0.3;
   c.substeps = 2;
   c.control_offset_m = control_offset;
-  c.articulation_bound_rad = 1.0;
+  c.articulation_bound_rad = articulation_bound_rad;
   c.curvature_corrected_errors = curvature_corrected;
-  c.weights = {1.3, 2.1, 0.7, 4.5, 8.5, 2.5};
+  c.weights = {1.3, 2.1, 0.7, 4.5, 8.5, 2.5, 3.5};
   nmpc::Transcription tr(c);
   for (int k = 0; k < tr.steps(); ++k) tr.speeds()[static_cast<std::size_t>(k)] = -1.0 + 0.1 * k;
   for (int k = 0; k <= tr.steps(); ++k) {
@@ -94,8 +95,8 @@ std::vector<double> lagrangian_gradient(nmpc::Transcription& tr, const std::vect
   return g;
 }
 
-void check_derivatives(bool curvature_corrected, double control_offset) {
-  nmpc::Transcription tr = make_transcription(curvature_corrected, control_offset);
+void check_derivatives(bool curvature_corrected, double control_offset, double articulation_bound_rad = 1.0) {
+  nmpc::Transcription tr = make_transcription(curvature_corrected, control_offset, articulation_bound_rad);
   const int n = tr.n(), m = tr.m();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> mult(-3.0, 3.0);
@@ -212,6 +213,8 @@ TEST(NmpcDerivatives, MatchFiniteDifferences) {
   check_derivatives(true, 0.0);
   check_derivatives(true, -1.5);
   check_derivatives(false, 0.7);
+  // A bound the random articulations (|phi| < 0.6) pass: the excess term too.
+  check_derivatives(true, 0.0, 0.3);
 }
 
 TEST(NmpcParams, DefaultsResolveAndBadValuesAreNamed) {
@@ -290,6 +293,27 @@ TEST(NmpcClosedLoop, ConstraintsHoldAlongReverseDocking) {
       EXPECT_LE(std::abs(row.steer_rad - r.run.trace[i - 1].steer_rad), g.max_steer_rate_radps * dt + 1e-9);
     }
   }
+  // The default bound does not bind here. With one 0.15 rad below the run's
+  // peak (below the turn's steady state too), the NMPC must reach it and hold
+  // it: to within what the loop adds between nodes (the bound holds at the
+  // nodes; each solve relaxes it to the measured articulation + 0.01, and
+  // without the cost on the excess the articulation crept 0.077 rad past).
+  double peak = 0.0;
+  for (const TraceRow& row : r.run.trace) peak = std::max(peak, std::abs(row.state.articulation_rad));
+  ASSERT_LT(peak, phi_bound - 0.1);
+  NmpcParams tight = params_for(sc);
+  tight.max_articulation_rad = peak - 0.15;
+  const LoopResult t = run_nmpc(sc, tight);
+  double tight_peak = 0.0;
+  for (const TraceRow& row : t.run.trace) tight_peak = std::max(tight_peak, std::abs(row.state.articulation_rad));
+  EXPECT_LE(tight_peak, *tight.max_articulation_rad + 0.005);
+  EXPECT_GT(tight_peak, *tight.max_articulation_rad - 0.02);
+  EXPECT_TRUE(t.run.summary.reached_end) << t.run.summary.end_reason;
+  EXPECT_FALSE(t.run.summary.jackknifed);
+  // Reversing, the bound can be out of reach before it is met (the
+  // articulation still grows at the steering-rate limit): IPOPT finds those
+  // few problems infeasible and the previous plan is kept.
+  EXPECT_LT(t.stats.failures, t.stats.solves / 100);
 }
 
 TEST(NmpcClosedLoop, DeterministicTrace) {

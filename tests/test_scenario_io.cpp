@@ -256,7 +256,8 @@ TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
                          {"steer_rate", 0.05},
                          {"terminal_lateral", 11.0},
                          {"terminal_heading", 21.0},
-                         {"terminal_articulation", 0.5}}},
+                         {"terminal_articulation", 0.5},
+                         {"articulation_excess", 250.0}}},
                        {"solver",
                         {{"max_iter", 50},
                          {"tolerance", 1e-5},
@@ -283,6 +284,7 @@ TEST(ScenarioIo, NmpcFieldsMapOntoTheScenario) {
   EXPECT_DOUBLE_EQ(p.weights.terminal_lateral, 11.0);
   EXPECT_DOUBLE_EQ(p.weights.terminal_heading, 21.0);
   EXPECT_DOUBLE_EQ(p.weights.terminal_articulation, 0.5);
+  EXPECT_DOUBLE_EQ(p.weights.articulation_excess, 250.0);
   EXPECT_EQ(p.solver.max_iter, 50);
   EXPECT_DOUBLE_EQ(p.solver.tolerance, 1e-5);
   EXPECT_DOUBLE_EQ(p.solver.acceptable_tolerance, 1e-3);
@@ -634,6 +636,9 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.nmpc.weights.lat"},
       {"nmpc_negative_weight", [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"heading", -1.0}}}}}}; },
        "controller.nmpc.weights.heading"},
+      {"nmpc_negative_excess_weight",
+       [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"articulation_excess", -1.0}}}}}}; },
+       "controller.nmpc.weights.articulation_excess"},
       {"nmpc_zero_steer_rate_weight",
        [](json& j) { j["controller"] = {{"nmpc", {{"weights", {{"steer_rate", 0.0}}}}}}; },
        "controller.nmpc.weights.steer_rate"},

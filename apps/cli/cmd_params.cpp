@@ -39,6 +39,7 @@ void print_nmpc(const Scenario& sc) {
   std::printf("    weights steer_rate                  %g /(rad/s)^2 s\n", w.steer_rate);
   std::printf("    weights terminal lat / head / art   %g /m^2, %g /rad^2, %g /rad^2\n", w.terminal_lateral,
               w.terminal_heading, w.terminal_articulation);
+  std::printf("    weights articulation_excess         %g /rad^2 s (beyond max_articulation)\n", w.articulation_excess);
   std::printf("    solver                              max_iter %d, tol %g, acceptable_tol %g, %s Hessian, %s\n",
               o.max_iter, o.tolerance, o.acceptable_tolerance, o.exact_hessian ? "exact" : "quasi-Newton",
               o.warm_start ? "warm start" : "cold start");

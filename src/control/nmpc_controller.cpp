@@ -87,6 +87,7 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
   require(finite_nonnegative(w.terminal_lateral), "weights.terminal_lateral", "must be finite and >= 0");
   require(finite_nonnegative(w.terminal_heading), "weights.terminal_heading", "must be finite and >= 0");
   require(finite_nonnegative(w.terminal_articulation), "weights.terminal_articulation", "must be finite and >= 0");
+  require(finite_nonnegative(w.articulation_excess), "weights.articulation_excess", "must be finite and >= 0");
   require(std::isfinite(w.steer_rate) && w.steer_rate > 0.0, "weights.steer_rate",
           "must be finite and > 0 (the problem needs it to be well posed)");
   const NmpcSolverOptions& s = r.solver;

@@ -82,8 +82,15 @@ void control_point_errors(const Transcription::Config& c, const ReferencePoint& 
   }
 }
 
+inline double value_of(double x) { return x; }
+template <int N>
+double value_of(const ad::Dual2<N>& x) {
+  return x.v;
+}
+
 /// Cost attributed to block k: node k's error terms (none at node 0, which is
-/// fixed) and, for k < N, the steering-rate effort of interval k.
+/// fixed), an articulation beyond the bound, and, for k < N, the
+/// steering-rate effort of interval k.
 template <class T>
 T block_cost(const Transcription::Config& c, const std::vector<ReferencePoint>& ref, int k, const T* z,
              const T* u) {
@@ -98,6 +105,14 @@ T block_cost(const Transcription::Config& c, const std::vector<ReferencePoint>& 
     } else {
       const T dphi = z[3] - ref[static_cast<std::size_t>(k)].articulation_rad;
       cost = w.terminal_lateral * (e * e) + w.terminal_heading * (h * h) + w.terminal_articulation * (dphi * dphi);
+    }
+    // The hard bound gives way to an articulation measured beyond it, so the
+    // problem stays feasible; this term is what brings it back inside rather
+    // than letting each solve's relaxed bound carry it further. Zero within.
+    const double phi = value_of(z[3]);
+    if (std::abs(phi) > c.articulation_bound_rad) {
+      const T excess = phi > 0.0 ? z[3] - c.articulation_bound_rad : -z[3] - c.articulation_bound_rad;
+      cost = cost + (dt * w.articulation_excess) * (excess * excess);
     }
   }
   if (u) cost = cost + (dt * w.steer_rate) * ((*u) * (*u));

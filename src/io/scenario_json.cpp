@@ -713,7 +713,7 @@ class ScenarioParser {
     if (const json* w = r.optional("weights")) {
       const ObjectReader wr(*w, f + "weights", source_,
                             {"lateral", "heading", "steer_rate", "terminal_lateral", "terminal_heading",
-                             "terminal_articulation"});
+                             "terminal_articulation", "articulation_excess"});
       const std::string fw = f + "weights.";
       NmpcWeights& x = p.weights;
       if (const json* v = wr.optional("lateral")) x.lateral = number(*v, fw + "lateral");
@@ -723,6 +723,8 @@ class ScenarioParser {
       if (const json* v = wr.optional("terminal_heading")) x.terminal_heading = number(*v, fw + "terminal_heading");
       if (const json* v = wr.optional("terminal_articulation"))
         x.terminal_articulation = number(*v, fw + "terminal_articulation");
+      if (const json* v = wr.optional("articulation_excess"))
+        x.articulation_excess = number(*v, fw + "articulation_excess");
     }
     if (const json* s = r.optional("solver")) {
       const ObjectReader sr(*s, f + "solver", source_,

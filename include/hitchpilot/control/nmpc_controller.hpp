@@ -34,6 +34,11 @@ struct NmpcWeights {
   /// of the path's curvature there (keeps a reversing trailer stabilisable
   /// beyond the horizon).
   double terminal_articulation = 2.0;
+  /// per rad^2 s: articulation beyond max_articulation at nodes 1..N. Zero
+  /// within the bound; beyond it (a measured articulation past the bound,
+  /// which then relaxes to let the problem stay feasible) it brings the
+  /// articulation back before anything else.
+  double articulation_excess = 1000.0;
 };
 
 /// IPOPT settings. The defaults never let wall-clock or CPU time change a
