@@ -92,11 +92,18 @@ TEST(Baselines, TractorPurePursuitOffTracksTheTrailerOnACircle) {
   s.duration_s = 200.0;
   // One approach: the off-tracking, not what a retry of the end makes of it.
   s.predictive.tracking.end_retries = 0;
-  const RunSummary r = run_scenario(s, "pure-pursuit").summary;
+  const RunResult r = run_scenario(s, "pure-pursuit");
   const VehicleGeometry& g = s.vehicle;
   // The tractor tracks the trailer's circle, so the trailer runs inside it by about R - R2.
   const double R2 = std::sqrt(R * R + g.hitch_offset_m * g.hitch_offset_m - g.trailer_wheelbase_m * g.trailer_wheelbase_m);
-  EXPECT_NEAR(r.lateral_error.steady_state, R - R2, 0.35 * (R - R2));
+  // Settled on the circle (the 157 m path ends near t = 160 s): the spline
+  // is within 3 cm of a true circle, so 5 % of R - R2 tells L2 from 0.9 L2.
+  double sum = 0.0;
+  int n = 0;
+  for (const TraceRow& row : r.trace)
+    if (row.t_s >= 40.0 && row.t_s <= 140.0) sum += std::abs(row.lateral_error_m), ++n;
+  ASSERT_GT(n, 4000);
+  EXPECT_NEAR(sum / n, R - R2, 0.05 * (R - R2));
   EXPECT_LT(run_scenario(s, "lombard2026").summary.lateral_error.steady_state, 0.005);
 }
 

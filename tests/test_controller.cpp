@@ -160,6 +160,8 @@ TEST(Controller, StepMakesNoAllocationAndNoNaN) {
   for (int k = 0; k < 3000; ++k) {
     m = {k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()};
     const Command cmd = c.step(m);
+    // A NaN inside is caught by the wrapper and reported as this status.
+    ASSERT_NE(cmd.status, ControlStatus::kNumericalFailure) << k;
     ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps));
     ASSERT_LE(std::abs(cmd.steer_rad), sc.vehicle.max_steer_rad);
     plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
@@ -267,6 +269,7 @@ TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
   std::mt19937 rng(2026);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int built = 0;
+  long steps = 0, ok_steps = 0;
   for (int trial = 0; trial < 60; ++trial) {
     const Direction dir = trial % 2 ? Direction::kBackward : Direction::kForward;
     const double sgn = sign_of(dir);
@@ -305,15 +308,21 @@ TEST(Controller, EveryControllerStaysFiniteOnRandomPathsAndStarts) {
       KinematicPlant plant(sc.vehicle, {});
       plant.reset(initial_state(sc), 0.0, 0.0);
       c->reset({0.0, plant.state(), 0.0, 0.0});
-      for (int k = 0; k < (nmpc ? 100 : 400); ++k) {
+      for (int k = 0; k < (nmpc ? 100 : 400); ++k, ++steps) {
         const Command cmd = c->step({k * 0.02, plant.state(), plant.speed_mps(), plant.steer_rad()});
+        // The wrapper turns a non-finite decision into this safe stop, whose
+        // command is finite: the status is what tells a law's NaN.
+        ASSERT_NE(cmd.status, ControlStatus::kNumericalFailure) << name << " trial " << trial << " step " << k;
         ASSERT_TRUE(std::isfinite(cmd.steer_rad) && std::isfinite(cmd.speed_mps)) << name << " trial " << trial;
         ASSERT_LE(std::abs(cmd.steer_rad), sc.vehicle.max_steer_rad);
+        if (cmd.status == ControlStatus::kOk) ++ok_steps;
         plant.advance({cmd.steer_rad, cmd.speed_mps}, 0.02);
       }
     }
   }
   EXPECT_GT(built, 30);
+  // Nearly every step is driven, not a safe stop: the loop checks laws at work.
+  EXPECT_GT(ok_steps, 0.95 * static_cast<double>(steps)) << ok_steps << " of " << steps;
 }
 
 TEST(Controller, ParametersOutOfRangeAreRefusedByName) {
@@ -377,15 +386,27 @@ TEST(Anticipation, BuildsTheArticulationBeforeASharpTurnWithinTheModelsRate) {
   // straight, yet the trailer must already be articulated.
   EXPECT_NEAR(need(12.0), 0.0, 1e-6);
   EXPECT_GT(std::abs(a.articulation_at(12.0)), 0.2);
-  // The profile never asks for a faster change than full steering gives.
+  // The profile never asks for a faster change than full steering gives:
+  // the model's articulation rate at either lock, per metre the trailer axle
+  // travels (the profile's s is the trailer's), from the model's ODE rather
+  // than the rates the profile is built with.
   const double ds = 0.02;
+  const double k_max = sc.vehicle.max_curvature_per_m();
   double peak_need = 0.0, peak_s = 0.0;
   for (double s = 0.0; s + ds <= seg.length_m(); s += ds) {
     const double p0 = a.articulation_at(s), p1 = a.articulation_at(s + ds);
-    const ArticulationRates r = max_articulation_rates(sc.vehicle, p0, gear);
+    double up = -1e9, down = 1e9;
+    for (const double phi : {p0, p1})
+      for (const double kappa : {-k_max, k_max}) {
+        const double per_m = articulation_rate(sc.vehicle, phi, gear, kappa) /
+                             std::abs(trailer_axle_speed(sc.vehicle, phi, gear, kappa));
+        up = std::max(up, per_m), down = std::min(down, per_m);
+      }
     const double slope = (p1 - p0) / ds;
-    EXPECT_LE(slope, r.up_per_m * 1.05 + 1e-9) << "s=" << s;
-    EXPECT_GE(slope, -r.down_per_m * 1.05 - 1e-9) << "s=" << s;
+    // 1 %: the profile's backward pass takes each grid step's rate at the
+    // step's later end (0.1 % more where the rate changes along the step).
+    EXPECT_LE(slope, 1.01 * up + 1e-9) << "s=" << s;
+    EXPECT_GE(slope, 1.01 * down - 1e-9) << "s=" << s;
     if (std::abs(need(s)) > std::abs(peak_need)) peak_need = need(s), peak_s = s;
   }
   // It meets the need where the need is greatest, and asks for at least the
@@ -746,18 +767,26 @@ TEST(HitchTransient, IsTheSteadyStateOnACircleAndForAnAxleHitch) {
   barely_off.hitch_offset_m = 0.03;
   for (double gear : {1.0, -1.0}) {
     const std::vector<double> a = path_articulation_profile(off_axle, circle, 0.1, gear);
+    ASSERT_EQ(a.size(), circle.size());
     for (double phi : a) EXPECT_NEAR(phi, steady_state_articulation(off_axle, 0.04), 1e-9);
     const std::vector<double> b = path_articulation_profile(on_axle, bend, 0.1, gear);
+    ASSERT_EQ(b.size(), bend.size());
     for (std::size_t i = 0; i < bend.size(); ++i)
       EXPECT_NEAR(b[i], steady_state_articulation(on_axle, bend[i]), 1e-12);
-    // Just above the threshold the correction is small, about M dphi/ds
-    // (dphi/ds here at most L2 * 0.0125 1/m^2 = 0.08 rad/m), and not zero.
+    // Just above the threshold the correction is about M dphi/ds: on this
+    // bend (kappa = 0.05 sin(0.5 s)) dphi/ds of the steady state peaks near
+    // L2 * 0.025 1/m^2 = 0.16 rad/m, so about 4.7 mrad for M = 3 cm.
     const std::vector<double> c = path_articulation_profile(barely_off, bend, 0.1, gear);
-    double largest = 0.0;
-    for (std::size_t i = 0; i < bend.size(); ++i)
+    ASSERT_EQ(c.size(), bend.size());
+    double largest = 0.0, steepest = 0.0;
+    for (std::size_t i = 0; i < bend.size(); ++i) {
       largest = std::max(largest, std::abs(c[i] - steady_state_articulation(barely_off, bend[i])));
-    EXPECT_GT(largest, 1e-4);
-    EXPECT_LT(largest, 2.0 * 0.03 * 0.08);
+      if (i > 0)
+        steepest = std::max(steepest, std::abs(steady_state_articulation(barely_off, bend[i]) -
+                                               steady_state_articulation(barely_off, bend[i - 1])) /
+                                          0.1);
+    }
+    EXPECT_NEAR(largest, barely_off.hitch_offset_m * steepest, 0.05 * barely_off.hitch_offset_m * steepest);
   }
 }
 

@@ -100,10 +100,15 @@ TEST(DynamicPlant, MatchesTheKinematicModelAtLowSpeedAndSmallSteering) {
   EXPECT_LT(fwd.tractor_m, 0.05) << "tractor";
   EXPECT_LT(fwd.trailer_m, 0.05) << "trailer";
   EXPECT_LT(fwd.articulation_rad, 0.01);
-  // Reversing, over a stretch short enough for the open loop to stay bounded.
+  // Reversing, over a stretch short enough for the open loop to stay bounded
+  // (6 m: the gaps are 3 mm and 1.5 mrad). The tractor's path does not
+  // depend on the trailer; the trailer and articulation gaps do, and a
+  // trailer 20 % longer in one of the models would open them to 4 cm and
+  // 6.5 mrad.
   const Gap rev = open_loop_gap(g, {}, -1.0, 6.0, [](double t) { return 0.05 * std::sin(t); });
-  EXPECT_LT(rev.tractor_m, 0.05);
-  EXPECT_LT(rev.trailer_m, 0.05);
+  EXPECT_LT(rev.tractor_m, 0.01);
+  EXPECT_LT(rev.trailer_m, 0.01);
+  EXPECT_LT(rev.articulation_rad, 0.003);
   // Loaded tridem semi-trailer geometry too.
   VehicleGeometry semi;
   semi.tractor_wheelbase_m = 3.8, semi.trailer_wheelbase_m = 8.2, semi.hitch_offset_m = -0.3;
@@ -395,6 +400,19 @@ TEST(Measurement, NoisyRunsAreReproducibleAndGradedOnTheTruth) {
   for (std::size_t i = 1; i < a.trace.size(); ++i)
     max_jump = std::max(max_jump, std::abs(a.trace[i].state.y_m - a.trace[i - 1].state.y_m));
   EXPECT_LT(max_jump, 0.03);
+  // The errors are those of the true pose: on this line along -x, travelled
+  // toward -x, the lateral error (left of travel positive) is -y of the
+  // true control point, the heading error the trailer's heading (reversing,
+  // the body faces +x along it).
+  const double offset = sc.predictive.tracking.control_offset_m;
+  double worst_lateral = 0.0, worst_heading = 0.0;
+  for (const TraceRow& row : a.trace) {
+    const Pose2 cp = trailer_point_pose(sc.vehicle, row.state, offset);
+    worst_lateral = std::max(worst_lateral, std::abs(row.lateral_error_m - -cp.y_m));
+    worst_heading = std::max(worst_heading, std::abs(row.heading_error_rad - wrap_angle(cp.heading_rad)));
+  }
+  EXPECT_LT(worst_lateral, 1e-9);
+  EXPECT_LT(worst_heading, 1e-9);
   EXPECT_FALSE(a.summary.jackknifed);
   EXPECT_NE(clean.trace.back().steer_command_rad, a.trace.back().steer_command_rad);
 }

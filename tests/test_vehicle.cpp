@@ -217,7 +217,8 @@ TEST(MeasurementFilter, PassesMotionTheModelExplainsAndAveragesNoise) {
       ++n;
     }
   }
-  // Euler over 20 ms against the true motion: micrometres, no lag.
+  // Euler over 20 ms against the true motion: under 0.1 mm (78 um at the
+  // worst row), no lag.
   EXPECT_LT(clean_worst, 1e-4);
   // White noise through a first-order filter of gain a keeps a / (2 - a) of
   // its variance (0.081 at 0.15): the std at least halves.
