@@ -540,6 +540,34 @@ TEST(EndOfPath, DelaysMakeTheStopLateAndTheVehicleCreepsBack) {
   }
 }
 
+TEST(EndOfPath, ACreepBacksOwnLateStopShortOfTheEndIsJudgedThereNotHunted) {
+  // 0.5 s of delay in all: the creep back (5 cm/s) stops about 2.5 cm short
+  // of the end. Approached again from there, the stop profile reaches
+  // 12 cm/s and overshoots by 5 cm, past the overshoot tolerance, so the
+  // vehicle crept back again: it hunted about the end until the time ran
+  // out. The second creep back's stop is now judged where it stands.
+  for (Direction dir : {Direction::kForward, Direction::kBackward}) {
+    Scenario sc = delayed_stop_scenario(dir);
+    sc.speed_mps = 1.0;
+    sc.measurement.delay_s = 0.3;
+    sc.measurement.actuation_delay_s = 0.2;
+    const RunResult r = run_scenario(sc);
+    ASSERT_TRUE(r.summary.reached_end) << r.summary.end_reason;
+    EXPECT_LE(r.summary.end_distance_m, sc.predictive.tracking.overshoot_tolerance_m + 0.005);
+    // Reversals of the commanded speed: creep back, drive on, creep back,
+    // where the vehicle hunted dozens of times.
+    int reversals = 0;
+    double last_sign = 0.0;
+    for (const TraceRow& row : r.trace) {
+      if (row.speed_command_mps == 0.0) continue;
+      const double sign = row.speed_command_mps > 0.0 ? 1.0 : -1.0;
+      if (last_sign != 0.0 && sign != last_sign) ++reversals;
+      last_sign = sign;
+    }
+    EXPECT_LE(reversals, 3) << (dir == Direction::kForward ? "forward" : "backward");
+  }
+}
+
 // Engaged (or stopped) metres past the end with the wheels at a lock: a
 // creep back with the steering held, as a late stop's few centimetres get,
 // would jackknife the trailer (5 m at 0.6 rad did). Where the model says

@@ -170,6 +170,8 @@ void TrackingController::reset(const Measurement& measured, std::size_t segment)
   filter_.clear();
   finished_ = false;
   reapproaching_ = false;
+  crept_back_ = false;
+  creep_backs_ = 0;
   settling_ = false;
   retries_ = 0;
   last_gear_ = sign_of(progress_.segment().direction());
@@ -330,9 +332,19 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
   const bool standing = std::abs(m.speed_mps) <
                         (settling_ ? std::max(kSettleExitSpeedMps, params_.stopped_speed_mps) : params_.stopped_speed_mps);
   const double remaining = progress_.remaining_m();
-  if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false;
+  if (standing && reapproaching_ && remaining >= 0.0) reapproaching_ = false, crept_back_ = creep_backs_ > 1;
   if (!standing) settling_ = false;
-  if (standing && !reapproaching_ && (settling_ || remaining <= params_.speed.stop_tolerance_m)) {
+  if (!standing && !reapproaching_) crept_back_ = false;
+  // A creep back stops late too, by creep speed x delay, and so short of the
+  // end, from where the vehicle drives on to it. With a long delay that
+  // drive overshoots past the tolerance again (5 cm from 3 cm short with
+  // 0.5 s: the stop profile reaches 12 cm/s), and the two hunt. From the
+  // second creep back of an approach on, its stop is judged where it stands,
+  // within overshoot_tolerance, as a stop past the end is. (Judged from the
+  // first, stops 2 to 3 cm short finished less precisely, or on a retry,
+  // where driving on reached the end: a third of the sweeps' runs changed.)
+  const double stop_band_m = crept_back_ ? params_.overshoot_tolerance_m : params_.speed.stop_tolerance_m;
+  if (standing && !reapproaching_ && (settling_ || remaining <= stop_band_m)) {
     if (on_final_leg()) {
       // A clock that went back (a time step-back, a replayed log) restarts
       // the window: its elapsed time would otherwise stay negative.
@@ -380,6 +392,7 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
       // Pull away along the final segment in the other gear, then approach again.
       auto start_retry = [&] {
         ++retries_;
+        creep_backs_ = 0;
         progress_.start_segment(pull_away_index_, cp.position(), cp.heading_rad, 0.0);
         progress_.set_leg_end(pull_away_m_);
         last_gear_ = sign_of(progress_.segment().direction());
@@ -404,6 +417,7 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
         // Past the end by a late stop's distance: creep back; short of it: drive on below.
         settling_ = false;
         reapproaching_ = along < 0.0;
+        if (reapproaching_) ++creep_backs_;
       } else {
         // Too far past the end for a blind creep: a controlled approach
         // from behind it, or the end judged missed where the vehicle stands.

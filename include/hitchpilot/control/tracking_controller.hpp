@@ -46,7 +46,10 @@ struct TrackingParams {
   /// and actuator delays make every stop planned from measurements late by
   /// about speed x delay (12 cm at 1.2 m/s and 0.1 s); a dock cannot accept
   /// that. Must exceed the distance a creep-speed stop overshoots by
-  /// (creep x delay), or it hunts.
+  /// (creep x delay), or it hunts. A creep back stops short of the end by
+  /// that much; the vehicle drives on from there, and from an approach's
+  /// second creep back on, that stop is judged where it stands, within
+  /// this tolerance, so a long delay does not make it hunt.
   double overshoot_tolerance_m = 0.03;
   /// Standing at the end, the stop is judged from the mean measured position
   /// over this long rather than from one sample, which a 2 cm sensor would
@@ -210,6 +213,10 @@ class TrackingController : public Controller {
   bool stepped_ = false;        ///< a command was ramped since reset (last_time_s_ is a step's)
   Measurement last_stepped_;    ///< the raw measurement of that step
   bool reapproaching_ = false;  ///< creeping back to the end after overshooting it
+  /// Standing where a creep back stopped, after another creep back of the
+  /// same approach: its own late stop, short of the end, is judged there.
+  bool crept_back_ = false;
+  int creep_backs_ = 0;  ///< creep backs since the approach began (reset, retry)
   bool settling_ = false;       ///< standing at the end, averaging the remaining distance
   double settle_start_s_ = 0.0, settle_sum_m_ = 0.0;
   // Sums of the lateral error and of both squares, for the spread of the
