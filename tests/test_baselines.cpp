@@ -163,6 +163,9 @@ TEST(Comparison, ANameWithCommasQuotesAndLineBreaksStaysOneCsvField) {
     EXPECT_FALSE(c == '\n' && !quoted) << "a line break outside quotes ends the record early";
   }
   EXPECT_EQ(fields, header_fields);
+  // Any other control character is quoted too (RFC 4180 text has none).
+  rows[0].summary.scenario = "tab\there";
+  EXPECT_NE(io::comparison_csv(rows).find("\n\"tab\there\",stanley,"), std::string::npos);
   // A plain name stays as it is.
   rows[0].summary.scenario = "line";
   EXPECT_NE(io::comparison_csv(rows).find("\nline,stanley,"), std::string::npos);

@@ -584,6 +584,28 @@ TEST(PlotFigures, AFigureThatCannotBeReplacedLeavesTheEarlierSixAsTheyWere) {
   EXPECT_EQ(changed, names.size());
 }
 
+TEST(PlotFigures, ALongPrefixCanBePlottedAgain) {
+  // The longest figure name, "heading-error.png" (17), after 236 characters
+  // of prefix fills a 253-character name: the earlier figure's second name,
+  // NAME.old.<pid>, would not fit, and every plot after the first failed.
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "run", figures = tmp.path() / "figures";
+  make_run(kShortScenario, dir);
+  const std::string prefix(236, 'p');
+  for (const char* title : {"earlier", "later"}) {
+    const CliResult r =
+        run_cli({"plot", dir.string(), "--out", figures.string(), "--prefix", prefix, "--title", title}, tmp.path());
+    ASSERT_EQ(r.status, 0) << title << ": " << r.err;
+  }
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(figures)) {
+    EXPECT_EQ(e.path().filename().string().rfind(prefix, 0), 0u) << e.path();  // no second name left
+    ++entries;
+  }
+  EXPECT_EQ(entries, 6u);
+  EXPECT_NE(read_text(figures / (prefix + "path.svg")).find("later"), std::string::npos);
+}
+
 TEST(ReportCli, TheReportNeverReplacesWhatItReads) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "run";

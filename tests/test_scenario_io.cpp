@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -946,12 +947,21 @@ int g_rename_calls = 0, g_fail_at = -1;
 bool g_fail_put_back = false;
 void rename_failing_on_cue(const fs::path& from, const fs::path& to, std::error_code& ec) {
   const int call = g_rename_calls++;
-  const bool put_back = from.filename().string().find(".old.") != std::string::npos;
+  const bool put_back = from.filename().string().find("old.") != std::string::npos;  // NAME.old.<pid>, .hitchpilot-old.<pid>
   if (call == g_fail_at || (put_back && g_fail_put_back)) {
     ec = std::make_error_code(std::errc::io_error);
     return;
   }
   fs::rename(from, to, ec);
+}
+
+// An earlier set in `out` ("old NAME") and a new one in `work` ("new NAME").
+void earlier_and_new(const fs::path& out, const fs::path& work, const std::vector<std::string>& names) {
+  fs::create_directories(out), fs::create_directories(work);
+  for (const std::string& n : names) {
+    std::ofstream(out / n) << "old " << n;
+    std::ofstream(work / n) << "new " << n;
+  }
 }
 
 std::vector<std::string> names_in(const fs::path& dir) {
@@ -975,7 +985,7 @@ TEST(FileSet, AMoveThatFailsHalfwayPutsTheEarlierSetBack) {
       {work / "a", out / "a"}, {work / "b", out / "b"}, {work / "c", out / "c"}};
   g_rename_calls = 0, g_fail_at = 2, g_fail_put_back = false;
   try {
-    hitchpilot::io::detail::move_all_or_none(moves, rename_failing_on_cue);
+    hitchpilot::io::detail::move_all_or_none(moves, {rename_failing_on_cue});
     ADD_FAILURE() << "the failed rename was not reported";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find((out / "c").string()), std::string::npos) << e.what();
@@ -998,16 +1008,12 @@ TEST(FileSet, AMoveThatFailsHalfwayPutsTheEarlierSetBack) {
 TEST(FileSet, AFailedPutBackKeepsTheEarlierFileAndSaysWhere) {
   TempDir tmp;
   const fs::path out = tmp.path() / "out", work = tmp.path() / "work";
-  fs::create_directories(out), fs::create_directories(work);
-  for (const char* n : {"a", "b"}) {
-    std::ofstream(out / n) << "old " << n;
-    std::ofstream(work / n) << "new " << n;
-  }
+  earlier_and_new(out, work, {"a", "b"});
   g_rename_calls = 0, g_fail_at = 1, g_fail_put_back = true;
   std::string message;
   try {
     hitchpilot::io::detail::move_all_or_none({{work / "a", out / "a"}, {work / "b", out / "b"}},
-                                             rename_failing_on_cue);
+                                             {rename_failing_on_cue});
   } catch (const std::runtime_error& e) {
     message = e.what();
   }
@@ -1020,6 +1026,51 @@ TEST(FileSet, AFailedPutBackKeepsTheEarlierFileAndSaysWhere) {
   EXPECT_EQ(names_in(out), (std::vector<std::string>{"a.old." + std::to_string(static_cast<long>(::getpid())), "b"}));
   EXPECT_EQ(read_text(kept), "old a");
   EXPECT_EQ(read_text(out / "b"), "old b");
+}
+
+namespace {
+int link_refused(const char*, const char*) {
+  errno = EPERM;  // a file system without hard links
+  return -1;
+}
+}  // namespace
+
+TEST(FileSet, WithoutHardLinksTheEarlierFilesAreCopiedAndPutBack) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out", work = tmp.path() / "work";
+  earlier_and_new(out, work, {"a", "b"});
+  const std::vector<hitchpilot::io::detail::FileMove> moves{{work / "a", out / "a"}, {work / "b", out / "b"}};
+  g_rename_calls = 0, g_fail_at = 1, g_fail_put_back = false;
+  EXPECT_THROW(hitchpilot::io::detail::move_all_or_none(moves, {rename_failing_on_cue, link_refused}),
+               std::runtime_error);
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(read_text(out / "a"), "old a");
+  EXPECT_EQ(read_text(out / "b"), "old b");
+  std::ofstream(work / "a") << "new a";
+  hitchpilot::io::detail::move_all_or_none(moves, {nullptr, link_refused});
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(read_text(out / "a"), "new a");
+  EXPECT_EQ(read_text(out / "b"), "new b");
+}
+
+TEST(FileSet, ANameTooLongForASecondNameIsKeptUnderAShortOne) {
+  // 250 characters fit a name (255 on most file systems); with ".old.<pid>"
+  // they do not. A plot prefix makes such names.
+  TempDir tmp;
+  const fs::path out = tmp.path() / "out", work = tmp.path() / "work";
+  const std::string a(250, 'a');
+  earlier_and_new(out, work, {a, "b"});
+  const std::vector<hitchpilot::io::detail::FileMove> moves{{work / a, out / a}, {work / "b", out / "b"}};
+  g_rename_calls = 0, g_fail_at = 1, g_fail_put_back = false;
+  EXPECT_THROW(hitchpilot::io::detail::move_all_or_none(moves, {rename_failing_on_cue}), std::runtime_error);
+  EXPECT_EQ(g_rename_calls, 3);  // a moved, b failed, a put back from its short second name
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{a, "b"}));
+  EXPECT_EQ(read_text(out / a), "old " + a);
+  std::ofstream(work / a) << "new " << a;
+  hitchpilot::io::detail::move_all_or_none(moves);
+  EXPECT_EQ(names_in(out), (std::vector<std::string>{a, "b"}));
+  EXPECT_EQ(read_text(out / a), "new " + a);
+  EXPECT_EQ(read_text(out / "b"), "new b");
 }
 
 TEST(ScenarioIo, RealRunWritesOneRowPerStep) {

@@ -393,6 +393,7 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
       auto start_retry = [&] {
         ++retries_;
         creep_backs_ = 0;
+        crept_back_ = false;
         progress_.start_segment(pull_away_index_, cp.position(), cp.heading_rad, 0.0);
         progress_.set_leg_end(pull_away_m_);
         last_gear_ = sign_of(progress_.segment().direction());
@@ -417,7 +418,13 @@ Command TrackingController::decide(const Measurement& measured) noexcept {
         // Past the end by a late stop's distance: creep back; short of it: drive on below.
         settling_ = false;
         reapproaching_ = along < 0.0;
-        if (reapproaching_) ++creep_backs_;
+        // Driving on, the vehicle may still be measured standing for a
+        // delay's time: the narrow band again, or the window it just closed
+        // would open at once and cut the drive short.
+        if (reapproaching_)
+          ++creep_backs_;
+        else
+          crept_back_ = false;
       } else {
         // Too far past the end for a blind creep: a controlled approach
         // from behind it, or the end judged missed where the vehicle stands.

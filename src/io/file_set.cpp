@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -18,30 +19,48 @@ void system_rename(const fs::path& from, const fs::path& to, std::error_code& ec
 
 // A second name for `final_path`, so that the final name is never missing
 // while the set is replaced: a hard link, or a copy where the file system has
-// no links. A name taken already (an earlier file a failed put-back kept, a
-// killed process of this pid) is never reused. Empty when there is nothing
-// to replace.
-fs::path keep_previous(const fs::path& final_path, const std::string& pid) {
+// no links. `NAME.old.<pid>` says whose it is; where that is longer than the
+// file system allows a name to be (a long plot prefix), `.hitchpilot-old.<pid>`
+// beside it instead. A name taken already (an earlier file a failed put-back
+// kept, a killed process of this pid) is never reused. Empty when there is
+// nothing to replace.
+fs::path keep_previous(const fs::path& final_path, const std::string& pid, LinkFn link) {
   std::error_code ec;
   const fs::file_status st = fs::symlink_status(final_path, ec);
   if (!fs::exists(st)) return {};
-  for (int n = 0; n < 100; ++n) {
+  bool short_name = false;
+  for (int n = 0; n < 100;) {
+    const std::string suffix = pid + (n ? "." + std::to_string(n) : std::string());
     fs::path keep = final_path;
-    keep += ".old." + pid + (n ? "." + std::to_string(n) : std::string());
-    if (::link(final_path.c_str(), keep.c_str()) == 0) return keep;
-    if (errno == EEXIST) continue;
-    if (!fs::copy_file(final_path, keep, ec))
-      throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: " +
-                               (ec ? ec.message() : std::string("copy failed")));
-    return keep;
+    if (short_name)
+      keep.replace_filename(".hitchpilot-old." + suffix);
+    else
+      keep += ".old." + suffix;
+    int err = link(final_path.c_str(), keep.c_str()) == 0 ? 0 : errno;
+    if (err != 0 && err != EEXIST && err != ENAMETOOLONG) {
+      // No link here: a copy, which an existing name refuses as a link does.
+      fs::copy_file(final_path, keep, ec);
+      err = !ec ? 0 : ec == std::errc::file_exists ? EEXIST : ec == std::errc::filename_too_long ? ENAMETOOLONG : -1;
+      if (err == -1)
+        throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: " + ec.message());
+    }
+    if (err == 0) return keep;
+    if (err == ENAMETOOLONG && !short_name) {
+      short_name = true;  // the same number, under the short name
+      continue;
+    }
+    if (err == ENAMETOOLONG)
+      throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: " + std::strerror(err));
+    ++n;  // taken
   }
   throw std::runtime_error("cannot keep " + final_path.string() + " while replacing it: no free name");
 }
 
 }  // namespace
 
-void move_all_or_none(const std::vector<FileMove>& moves, RenameFn rename) {
-  if (!rename) rename = system_rename;
+void move_all_or_none(const std::vector<FileMove>& moves, const FileSetOps& ops) {
+  const RenameFn rename = ops.rename ? ops.rename : system_rename;
+  const LinkFn link = ops.link ? ops.link : ::link;
   const SignalsHeld held;
   std::vector<fs::path> previous(moves.size());
   auto drop_previous = [&previous] {
@@ -81,7 +100,7 @@ void move_all_or_none(const std::vector<FileMove>& moves, RenameFn rename) {
         throw std::runtime_error("cannot replace " + m.to.string() + ": it is a folder");
     }
     const std::string pid = std::to_string(static_cast<long>(::getpid()));
-    for (std::size_t i = 0; i < moves.size(); ++i) previous[i] = keep_previous(moves[i].to, pid);
+    for (std::size_t i = 0; i < moves.size(); ++i) previous[i] = keep_previous(moves[i].to, pid, link);
     for (; done < moves.size(); ++done) {
       std::error_code ec;
       rename(moves[done].from, moves[done].to, ec);

@@ -2,6 +2,7 @@
 // Text helpers the readers share: what may be printed of untrusted bytes, and
 // nlohmann's parse errors in words.
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -43,10 +44,13 @@ inline std::string parse_error_reason(const nlohmann::json::parse_error& e) {
 }
 
 /// Appends `s` as one RFC 4180 field: as it is when it can be, else quoted
-/// with its quotes doubled (a comma, quote or line break in it, or a space at
-/// either end, which some readers trim).
+/// with its quotes doubled (a comma, quote, line break or other control
+/// character in it, or a space at either end, which some readers trim).
 inline void append_csv_field(std::string& out, std::string_view s) {
-  if (s.find_first_of(",\"\r\n") == std::string_view::npos && (s.empty() || (s.front() != ' ' && s.back() != ' '))) {
+  const bool plain = std::none_of(s.begin(), s.end(), [](char c) {
+    return c == ',' || c == '"' || static_cast<unsigned char>(c) < 0x20 || c == '\x7f';
+  });
+  if (plain && (s.empty() || (s.front() != ' ' && s.back() != ' '))) {
     out += s;
     return;
   }
