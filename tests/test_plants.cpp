@@ -324,6 +324,13 @@ TEST(DynamicPlant, PresetsAndOverridesResolve) {
     EXPECT_GT(p.fz_front, 0.0) << preset;
     EXPECT_GT(p.fz_rear, 0.0) << preset;
     EXPECT_NEAR(p.fz_front + p.fz_rear + p.fz_trailer_axle * p.trailer_axles, (p.m1 + p.m2) * 9.81, 1e-6);
+    // Static moments. The trailer about its axle centre: the hitch carries
+    // m2 g c2 / L2. The tractor about its rear axle: the hitch load, M behind
+    // it, lifts the front. A sum check alone would pass a wrong split.
+    const double L1 = g.tractor_wheelbase_m, L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;
+    EXPECT_NEAR(p.fz_hitch * L2, p.m2 * 9.81 * p.c2, 1e-6 * p.m2 * 9.81 * L2) << preset;
+    EXPECT_NEAR(p.fz_trailer_axle * p.trailer_axles, p.m2 * 9.81 - p.fz_hitch, 1e-6 * p.m2 * 9.81) << preset;
+    EXPECT_NEAR(p.fz_front * L1, p.m1 * 9.81 * p.a1 - p.fz_hitch * M, 1e-6 * p.m1 * 9.81 * L1) << preset;
   }
   DynamicPlantSettings s;
   s.payload_mass_kg = 0.0;
@@ -544,6 +551,65 @@ TEST(MujocoPlant, DepartsFromTheKinematicModelAtSpeedWithLargeSteering) {
   EXPECT_GT(gap.trailer_m, 0.5);
 }
 
+
+TEST(MujocoPlant, SettlesWhereTheDynamicPlantDoesInASteadyTurn) {
+  // 40 s at 1 m/s and 0.3 rad. The two models of tyre and hitch are written
+  // independently (MuJoCo's contacts; the Fiala single track) and settle
+  // within 2 mrad of each other, both 17 mrad below the kinematic
+  // equilibrium (the tyres slip). The hitch offset's side moves that
+  // equilibrium by 28 mrad: a MuJoCo model with its hitch on the wrong side
+  // of the rear axle fails here; the open-loop checks above barely see it.
+  auto settle = [](Plant& p) {
+    p.reset({}, 0.3, 1.0);
+    for (int k = 0; k < 2000; ++k) p.advance({0.3, 1.0}, 0.02);
+    return p.state().articulation_rad;
+  };
+  const VehicleGeometry g;
+  DynamicPlantSettings s;
+  DynamicPlant dyn(g, s);
+  VehicleGeometry flipped = g;
+  flipped.hitch_offset_m = -g.hitch_offset_m;
+  DynamicPlant dyn_flipped(flipped, s);
+  s.step_s = 0.002;
+  MujocoPlant mj(g, s);
+  const double d = settle(dyn), d_flipped = settle(dyn_flipped), m = settle(mj);
+  ASSERT_GT(std::abs(d - d_flipped), 0.02);
+  EXPECT_NEAR(m, d, 0.005) << "the hitch on the other side gives " << d_flipped;
+  const double kappa = std::tan(0.3) / g.tractor_wheelbase_m;
+  EXPECT_NEAR(equilibrium_tractor_curvature(g, d), kappa, 0.05 * kappa);
+}
+
+TEST(MujocoPlant, KeepsTimeWhateverTheControlPeriod) {
+  // 25 ms is not a whole number of 2 ms steps, 1 ms is shorter than one:
+  // rounded to whole steps the model ran 4 % fast at 25 ms and twice as
+  // fast at 1 ms. 4 s at 1 m/s in a slow turn: the same distance either way.
+  auto drive = [](double dt_s) {
+    DynamicPlantSettings two_ms;
+    two_ms.step_s = 0.002;
+    MujocoPlant p(VehicleGeometry{}, two_ms);
+    p.reset({}, 0.0, 1.0);
+    const int n = static_cast<int>(std::lround(4.0 / dt_s));
+    for (int k = 0; k < n; ++k) p.advance({0.1, 1.0}, dt_s);
+    return p.state();
+  };
+  const VehicleState ref = drive(0.02);
+  EXPECT_NEAR(ref.x_m, 4.0, 0.1);
+  for (double dt : {0.025, 0.003, 0.001}) {
+    const VehicleState s = drive(dt);
+    EXPECT_NEAR(s.x_m, ref.x_m, 0.005) << dt;
+    EXPECT_NEAR(s.y_m, ref.y_m, 0.005) << dt;
+    EXPECT_NEAR(s.articulation_rad, ref.articulation_rad, 0.002) << dt;
+  }
+  // Steps beyond 5 ms are refused, naming the field.
+  try {
+    DynamicPlantSettings ten_ms;
+    ten_ms.step_s = 0.01;
+    MujocoPlant p(VehicleGeometry{}, ten_ms);
+    FAIL() << "accepted a 10 ms step";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("plant.step:", 0), 0u) << e.what();
+  }
+}
 
 TEST(MujocoPlant, TheSameScenarioGivesTheSameTraceToTheBit) {
   // Determinism through the third-party engine too: two runs of one

@@ -679,6 +679,8 @@ std::vector<InvalidCase> invalid_cases() {
       {"bad_plant_name", [](json& j) { j["plant"] = "gazebo"; }, "plant"},
       {"plant_step_above_period", [](json& j) { j["plant"] = {{"step", 0.5}}; }, "plant.step"},
       {"plant_step_tiny", [](json& j) { j["plant"] = {{"step", 1e-9}}; }, "plant.step"},
+      {"plant_mujoco_step_too_long",
+       [](json& j) { j["plant"] = {{"name", "mujoco"}, {"step", 0.01}}; }, "plant.step"},
       {"zero_plant_accel", [](json& j) { j["plant"] = {{"max_accel", 0}}; }, "plant.max_accel"},
       {"description_not_string", [](json& j) { j["description"] = json::array(); }, "description"},
       {"dynamic_bad_preset", [](json& j) { j["plant"] = {{"name", "dynamic"}, {"preset", "tank"}}; }, "plant.preset"},

@@ -467,6 +467,23 @@ TEST(Sweep, AggregateCountsPercentilesAndWorstCases) {
   EXPECT_EQ(io::replay_command(g.worst[0]),
             "hitchpilot run worst/3-lombard2026-kinematic.json --controller lombard2026 --plant kinematic "
             "--out replay/3-lombard2026-kinematic");
+  // Samples that could not be built count as runs and failures, but their
+  // zero errors stay out of the percentiles (they pulled p50 toward 0).
+  std::vector<SweepRow> with_setup_errors = rows;
+  for (std::size_t i = 10; i < 20; ++i) {
+    SweepRow r;
+    r.index = i;
+    r.controller = "lombard2026";
+    r.plant = "kinematic";
+    r.end_reason = "setup-error";
+    with_setup_errors.push_back(r);
+  }
+  const GroupAggregate& s = aggregate(with_setup_errors, {4, 6}).groups[0];
+  EXPECT_EQ(s.runs, 20u);
+  EXPECT_EQ(s.successes, 6u);
+  EXPECT_EQ(s.end_reasons.at("setup-error"), 10u);
+  EXPECT_DOUBLE_EQ(s.lateral_max_m.p50, 0.5);
+  EXPECT_DOUBLE_EQ(s.end_distance_m.p50, g.end_distance_m.p50);
 }
 
 // ----------------------------------------------------------- spec files

@@ -952,7 +952,9 @@ class ScenarioParser {
       (void)make_plant(sc);
     } catch (const std::exception& e) {
       const auto [member, reason] = split_reason(e.what());
-      fail("plant", member == "plant" ? reason : std::string(e.what()));
+      // A plant names its own field ("plant.step") where it can.
+      const bool names_field = member == "plant" || member.rfind("plant.", 0) == 0;
+      fail(names_field ? member : std::string("plant"), names_field ? reason : std::string(e.what()));
     }
     // A path the vehicle cannot follow is refused like any invalid field, so
     // every embedder that parses gets the check; warnings are left to

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <mutex>
@@ -97,7 +98,13 @@ std::string mujoco_vehicle_xml(const VehicleGeometry& g, const DynamicParams& p,
 }
 
 MujocoPlant::MujocoPlant(const VehicleGeometry& g, const DynamicPlantSettings& settings)
-    : g_(g), settings_(settings), p_(resolve_dynamic_params(g, settings)) {
+    : g_(g), settings_(settings), p_(resolve_dynamic_params(g, settings)), step_s_(settings.step_s) {
+  if (!(settings.step_s > 0.0 && settings.step_s <= kMaxMujocoStepS)) {
+    char text[160];
+    std::snprintf(text, sizeof text, "plant.step: must be in (0, %g] s for the mujoco plant (its contacts go "
+                  "wrong beyond), got %g s", kMaxMujocoStepS, settings.step_s);
+    throw std::invalid_argument(text);
+  }
   const std::string xml = mujoco_vehicle_xml(g_, p_, settings_.step_s);
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
@@ -215,8 +222,16 @@ void MujocoPlant::read_back() {
 }
 
 void MujocoPlant::advance(const PlantCommand& cmd, double dt_s) {
-  const double h = m_->opt.timestep;
-  const int steps = std::max(1, static_cast<int>(std::lround(dt_s / h)));
+  // Whole timesteps rounded would run the model faster or slower than the
+  // clock (13 steps of 2 ms per 25 ms period: 4 % fast); such a period gets
+  // equal, shorter steps instead.
+  int steps = std::max(1, static_cast<int>(std::lround(dt_s / step_s_)));
+  double h = step_s_;
+  if (std::abs(steps * step_s_ - dt_s) > 1e-9 * dt_s) {
+    steps = std::max(1, static_cast<int>(std::ceil(dt_s / step_s_)));
+    h = dt_s / steps;
+  }
+  m_->opt.timestep = h;
   const double mass = p_.m1 + p_.m2;
   const double f_max = std::min(p_.pedal_limit_g * mass * kG, 0.95 * p_.tire.friction * p_.fz_rear);
   const double i_max = 0.1 * mass * kG;

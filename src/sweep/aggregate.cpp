@@ -40,13 +40,16 @@ GroupAggregate summarise(const std::vector<const SweepRow*>& rows, const Aggrega
     g.jackknifes += r->jackknifed ? 1 : 0;
     g.reached_end += r->reached_end ? 1 : 0;
     ++g.end_reasons[r->end_reason];
+    (r->success ? successes : failures).push_back(r);
+    // A sample that could not be built never ran: its zeros would pull the
+    // percentiles toward a perfect run.
+    if (r->end_reason == "setup-error") continue;
     lat_rms.push_back(r->lateral_error.rms);
     lat_max.push_back(r->lateral_error.max_abs);
     lat_final.push_back(r->lateral_error.final_abs);
     end_dist.push_back(r->end_distance_m);
     head_rms.push_back(r->heading_error.rms);
     head_final.push_back(r->heading_error.final_abs);
-    (r->success ? successes : failures).push_back(r);
   }
   // Worst first: a jackknife, then a run that never reached the end, then
   // one that stopped too far from it; within each, the larger error first.

@@ -18,11 +18,17 @@ namespace hitchpilot {
 /// The MJCF text for a vehicle (exposed for tests and inspection).
 std::string mujoco_vehicle_xml(const VehicleGeometry& g, const DynamicParams& p, double timestep_s);
 
+/// MuJoCo's longest timestep: beyond it the stiff suspension and contacts
+/// of this model go wrong (at 10 ms a semi-trailer's articulation in a slow
+/// turn was half the 2 ms one; at 20 ms it folded over).
+inline constexpr double kMaxMujocoStepS = 0.005;
+
 class MujocoPlant final : public Plant {
  public:
   /// Uses the dynamic plant's settings for masses, axles and tyres; its
-  /// `step_s` is MuJoCo's timestep. Throws std::runtime_error when MuJoCo
-  /// refuses the model.
+  /// `step_s` is MuJoCo's timestep, at most kMaxMujocoStepS (else
+  /// std::invalid_argument naming plant.step). Throws std::runtime_error
+  /// when MuJoCo refuses the model.
   MujocoPlant(const VehicleGeometry& g, const DynamicPlantSettings& settings);
   ~MujocoPlant() override;
   MujocoPlant(const MujocoPlant&) = delete;
@@ -30,6 +36,8 @@ class MujocoPlant final : public Plant {
 
   std::string_view name() const override { return "mujoco"; }
   void reset(const VehicleState& s, double steer_rad, double speed_mps) override;
+  /// Steps MuJoCo through exactly dt_s: whole timesteps when dt_s is a
+  /// multiple of it, else the fewest equal steps no longer than it.
   void advance(const PlantCommand& cmd, double dt_s) override;
   VehicleState state() const override { return state_; }
   double speed_mps() const override { return speed_; }
@@ -50,6 +58,7 @@ class MujocoPlant final : public Plant {
   VehicleState state_;
   double speed_ = 0.0, steer_ = 0.0, v_ref_ = 0.0, integ_ = 0.0;
   double wheel_radius_ = 0.35, track_ = 1.7;
+  double step_s_ = 0.002;  ///< the timestep asked for; advance() may use a shorter one
 };
 
 }  // namespace hitchpilot
