@@ -561,6 +561,29 @@ TEST(SweepSpecFile, RefusesBadFieldsNamingThem) {
   expect_spec_error("[1, 2]", "json", "object");
 }
 
+TEST(SweepSpecFile, EverySampleStaysAScenarioTheReaderAccepts) {
+  // Specs whose every field was in range but whose samples were not
+  // scenarios: the runs went ahead (or were setup errors) and their replay
+  // files were refused. Refused at the spec now, naming the field.
+  expect_spec_error(with(kSpec, "\"speed\"", R"("vehicle": {"trailer_wheelbase": [0.05, 0.1]}, "speed")"),
+                    "vehicle.trailer_wheelbase", "hitch_offset");
+  expect_spec_error(with(kSpec, "\"speed\"", R"("start": {"lateral_offset": [0, 2e6]}, "speed")"),
+                    "start.lateral_offset", "<= 1000");
+  expect_spec_error(with(with(kSpec, "\"min_trailer_lengths\": 1", "\"min_trailer_lengths\": 100"), "\"speed\"",
+                         R"("vehicle": {"trailer_wheelbase": [10, 20]}, "speed")"),
+                    "paths.min_trailer_lengths", "1000 m");
+  // A duration the format would refuse is capped at its limit.
+  SpecFile f;
+  const io::SweepInput slow = io::load_sweep_spec(
+      f.write("spec.json", with(with(kSpec, "\"speed\": [1.5, 2.0]", R"("speed": [0.001, 0.001], "duration": {"factor": 100})"),
+                                "\"segment_length\": [10, 12]", "\"segment_length\": [900, 1000]"))
+          .string());
+  const SweepSample s = make_sample(slow.spec, 0);
+  EXPECT_EQ(s.scenario.duration_s, kMaxScenarioDurationS);
+  EXPECT_EQ(io::parse_scenario(io::sample_scenario_json(slow, s, "lombard2026", "kinematic"), "w.json").duration_s,
+            kMaxScenarioDurationS);
+}
+
 TEST(SweepSpecFile, AKeyWithControlCharactersIsShownEscaped) {
   SpecFile f;
   const fs::path p = f.write("spec.json", with(kSpec, "\"speed\"", "\"\\u001b[2J\""));
@@ -703,6 +726,21 @@ TEST(SweepSpecFile, ControllerParametersApplyToEverySampleAndItsReplay) {
   const Scenario back = io::parse_scenario(io::sample_scenario_json(in, s, "lombard2026", "kinematic"), "w.json");
   EXPECT_EQ(back.predictive.tracking.end_retries.value_or(-1), 0);
   EXPECT_EQ(*back.predictive.horizon_m, 1.1);
+  // A creep speed is checked against the fastest speed drawn; a slower
+  // sample creeps at its own speed, and its replay file says so.
+  const io::SweepInput creep = io::load_sweep_spec(
+      f.write("spec.json", with(kSpec, "\"speed\": [1.5, 2.0]", R"("speed": [1.0, 2.0], "controller": {"creep_speed": 1.2})"))
+          .string());
+  int slower = 0;
+  for (std::size_t i = 0; i < 8; ++i) {
+    const SweepSample c = make_sample(creep.spec, i);
+    const double want = std::min(1.2, c.scenario.speed_mps);
+    EXPECT_DOUBLE_EQ(c.scenario.predictive.tracking.speed.creep_mps, want) << i;
+    const Scenario replay = io::parse_scenario(io::sample_scenario_json(creep, c, "lombard2026", "kinematic"), "w.json");
+    EXPECT_DOUBLE_EQ(replay.predictive.tracking.speed.creep_mps, want) << i;
+    slower += c.scenario.speed_mps < 1.2;
+  }
+  EXPECT_GT(slower, 0);
   // Checked as a scenario's, named as the spec's field.
   expect_spec_error(with(kSpec, "\"speed\"", R"("controller": {"horizon": -1}, "speed")"), "controller.horizon", "> 0");
   expect_spec_error(with(kSpec, "\"speed\"", R"("controller": {"name": "nmpc"}, "speed")"), "controller.name",

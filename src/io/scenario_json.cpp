@@ -27,7 +27,7 @@ using json = nlohmann::json;
 
 // Limits that keep a typo from turning into hours of CPU or gigabytes of
 // trace (documented in docs/scenario-format-extensions.md).
-constexpr double kMaxDurationS = 1e5;
+constexpr double kMaxDurationS = kMaxScenarioDurationS;
 constexpr double kMinControlPeriodS = 1e-4;
 constexpr double kMaxControlPeriodS = 1.0;
 constexpr double kMinPlantStepS = 1e-5;
@@ -54,7 +54,7 @@ constexpr std::size_t kMaxKnots = 10000;
 // 10 cm (lateral/anticipation.cpp): 10 km is about 0.5 s and 40 MB to check
 // (docs/scenario-format-extensions.md, Limits), where 2000 km of two knots
 // ran out of memory.
-constexpr double kMaxPathLengthM = 10000.0;
+constexpr double kMaxPathLengthM = kMaxScenarioPathLengthM;
 // A local frame: coordinates within 1000 km of the origin keep millimetre
 // resolution in a double with nine orders of magnitude to spare.
 constexpr double kMaxCoordinateM = 1e6;

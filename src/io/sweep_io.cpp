@@ -295,7 +295,10 @@ class SpecParser {
                                                {"knots", json::array({json::array({0, 0, 0, 0}),
                                                                       json::array({10, 0, 0, 0})})}}})},
                         {"start", {{"trailer", json::array({0, 0, 0})}, {"articulation", 0}}},
-                        {"speed", base.speed_mps},
+                        // The fastest speed drawn: a creep speed is checked
+                        // against it; each sample then creeps no faster than
+                        // its own speed (sampling.cpp), and its replay says so.
+                        {"speed", in.spec.speed_mps ? in.spec.speed_mps->max : base.speed_mps},
                         {"duration", 60},
                         {"controller", c}};
     try {
@@ -762,7 +765,13 @@ std::string sample_scenario_json(const SweepInput& in, const SweepSample& sample
   const Scenario& sc = sample.scenario;
   const bool random = in.spec.scenarios.empty();
   json doc = json::object();
-  if (random && !in.controller_json.empty()) doc["controller"] = json::parse(in.controller_json);
+  if (random && !in.controller_json.empty()) {
+    doc["controller"] = json::parse(in.controller_json);
+    // A creep speed above this sample's speed was lowered to it for the run;
+    // as given, the reader would refuse the replay.
+    if (doc["controller"].contains("creep_speed"))
+      doc["controller"]["creep_speed"] = sc.predictive.tracking.speed.creep_mps;
+  }
   if (!random) {
     // The base file keeps what the sweep does not sample (controller and plant
     // parameters, control point, control period) exactly as it was written.

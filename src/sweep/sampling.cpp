@@ -127,7 +127,7 @@ std::string SweepSpec::validate() const {
         check_range(hitch_offset_m, "vehicle.hitch_offset", -inf, inf, false),
         check_range(max_steer_rad, "vehicle.max_steer", 0.0, 0.5 * kPi - 1e-9, true),
         check_range(max_steer_rate_radps, "vehicle.max_steer_rate", 0.0, inf, true),
-        check_range(lateral_offset_m, "start.lateral_offset", -inf, inf, false),
+        check_range(lateral_offset_m, "start.lateral_offset", -1000.0, 1000.0, false),
         check_range(heading_offset_rad, "start.heading_offset", -kPi, kPi, false),
         check_range(articulation_rad, "start.articulation", -kPi, kPi, false),
         check_range(speed_mps, "speed", 0.0, inf, true),
@@ -140,16 +140,22 @@ std::string SweepSpec::validate() const {
         check_range(kick_rad, "disturbance.kick", 0.0, kPi, false),
         check_range(disturbance_time_fraction, "disturbance.time_fraction", 0.0, inf, false)})
     if (!e.empty()) return e;
-  // The hitch must stay inside the trailer for every draw (|M| < L2).
-  if (hitch_offset_m) {
-    const double largest = std::max(std::abs(hitch_offset_m->min), std::abs(hitch_offset_m->max));
+  // The hitch must stay inside the trailer for every draw (|M| < L2),
+  // sampled or the base's own.
+  {
+    auto largest = [&](const Scenario& s) {
+      return hitch_offset_m ? std::max(std::abs(hitch_offset_m->min), std::abs(hitch_offset_m->max))
+                            : std::abs(s.vehicle.hitch_offset_m);
+    };
     auto shortest = [&](const Scenario& s) {
       return trailer_wheelbase_m ? trailer_wheelbase_m->min : s.vehicle.trailer_wheelbase_m;
     };
-    double l2 = inf;
-    if (scenarios.empty()) l2 = shortest(random_base);
-    for (const Scenario& s : scenarios) l2 = std::min(l2, shortest(s));
-    if (!(largest < l2)) return "vehicle.hitch_offset: |hitch_offset| must stay below the shortest trailer_wheelbase";
+    bool inside = true;
+    if (scenarios.empty()) inside = largest(random_base) < shortest(random_base);
+    for (const Scenario& s : scenarios) inside = inside && largest(s) < shortest(s);
+    if (!inside)
+      return hitch_offset_m ? "vehicle.hitch_offset: |hitch_offset| must stay below the shortest trailer_wheelbase"
+                            : "vehicle.trailer_wheelbase: must stay above the base's |hitch_offset|";
   }
   // A base filled in code is not checked by the scenario reader.
   for (std::size_t i = 0; i < scenarios.size(); ++i)
@@ -163,6 +169,14 @@ std::string SweepSpec::validate() const {
       return e;
     if (!(r.min_trailer_lengths >= 0.0 && r.min_trailer_lengths <= 100.0))
       return "paths.min_trailer_lengths: must be in [0, 100]";
+    // Segments are at least min_trailer_lengths trailer wheelbases long: the
+    // longest must still be a scenario's (at most 10 of 1000 m stay within
+    // the format's 10 km).
+    const double longest_l2 = trailer_wheelbase_m ? trailer_wheelbase_m->max : random_base.vehicle.trailer_wheelbase_m;
+    const double longest_segment = std::max(r.segment_length_m.max, r.min_trailer_lengths * longest_l2);
+    if (longest_segment > 1000.0)
+      return "paths.min_trailer_lengths: segments of min_trailer_lengths x the longest trailer_wheelbase (" +
+             fmt(r.min_trailer_lengths * longest_l2) + " m) must be at most 1000 m";
     if (!(r.cusp_probability >= 0.0 && r.cusp_probability <= 1.0)) return "paths.cusp_probability: must be in [0, 1]";
     if (!(r.backward_probability >= 0.0 && r.backward_probability <= 1.0))
       return "paths.backward_probability: must be in [0, 1]";
@@ -307,8 +321,9 @@ SweepSample make_sample(const SweepSpec& spec, std::size_t index) {
   duration += tracking.end_retries.value_or(kDefaultEndRetries) *
               (spec.duration_factor * 2.0 * pull_away_m / sc.speed_mps + 2.0 * spec.duration_per_stop_s);
   if (!random_paths) duration = std::max(duration, base.duration_s * base.speed_mps / sc.speed_mps);
-  // Whole seconds: a limit that reads as what it is in the replay file.
-  sc.duration_s = std::ceil(duration);
+  // Whole seconds: a limit that reads as what it is in the replay file. At
+  // most the scenario format's, which the replay file must pass.
+  sc.duration_s = std::min(std::ceil(duration), kMaxScenarioDurationS);
   out.scenario = std::move(sc);
   return out;
 }

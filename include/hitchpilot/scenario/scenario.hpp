@@ -39,6 +39,12 @@ struct Disturbance {
   double heading_kick_rad = 0.0;
 };
 
+/// Limits of the scenario format (docs/scenario-format-extensions.md,
+/// Limits): the reader refuses a longer duration or path, and a sweep keeps
+/// its samples within them so that every replay file reads back.
+inline constexpr double kMaxScenarioDurationS = 1e5;
+inline constexpr double kMaxScenarioPathLengthM = 10000.0;
+
 struct Scenario {
   std::string name;
   VehicleGeometry vehicle;
