@@ -478,7 +478,8 @@ TEST(Sweep, AggregateCountsPercentilesAndWorstCases) {
     r.end_reason = "setup-error";
     with_setup_errors.push_back(r);
   }
-  const GroupAggregate& s = aggregate(with_setup_errors, {4, 6}).groups[0];
+  const SweepAggregate with = aggregate(with_setup_errors, {4, 6});
+  const GroupAggregate& s = with.groups[0];
   EXPECT_EQ(s.runs, 20u);
   EXPECT_EQ(s.successes, 6u);
   EXPECT_EQ(s.end_reasons.at("setup-error"), 10u);
@@ -544,6 +545,8 @@ TEST(SweepSpecFile, ReadsAGoodSpec) {
 
 TEST(SweepSpecFile, RefusesBadFieldsNamingThem) {
   expect_spec_error(with(kSpec, "\"speed\"", "\"sped\""), "sped", "unknown field");
+  // Any control character in the name, not only line breaks and tabs.
+  expect_spec_error(with(kSpec, "\"name\": \"t\"", "\"name\": \"t\\u0001\""), "name", "control characters");
   expect_spec_error(with(kSpec, "[1.5, 2.0]", "[2.0, 1.5]"), "speed", "min must not exceed max");
   expect_spec_error(with(kSpec, "[1.5, 2.0]", "\"fast\""), "speed", "a number or [min, max]");
   expect_spec_error(with(kSpec, "[1.5, 2.0]", "[1.5, 2.0], \"measurement\": {\"position_noise\": [-0.1, 0.1]}"),
