@@ -61,10 +61,6 @@ std::string number(double v) {
   return buf;
 }
 
-bool has_control_character(const std::string& s) {
-  return std::any_of(s.begin(), s.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; });
-}
-
 // gnuplot single-quoted strings take everything literally but '' for ', up
 // to the end of the line: a newline in a title or a scenario name would end
 // the string and start a command, so control characters become spaces.
@@ -73,7 +69,7 @@ std::string quoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
     if (c == '\'') out += "''";
-    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) out += ' ';
+    else if (detail::is_control(c)) out += ' ';
     else out += c;
   }
   return out + "'";
@@ -341,9 +337,9 @@ std::vector<std::string> write_figures(const std::vector<RunData>& runs, const s
     throw std::invalid_argument("plot: " + std::to_string(labels.size()) + " labels for " +
                                 std::to_string(runs.size()) + " runs");
   if (out_dir.empty()) throw std::runtime_error("output folder: empty path");
-  if (has_control_character(out_dir))
+  if (detail::has_control_character(out_dir))
     throw std::invalid_argument("output folder " + detail::printable(out_dir, true) + ": contains a control character");
-  if (options.prefix.find('/') != std::string::npos || has_control_character(options.prefix))
+  if (options.prefix.find('/') != std::string::npos || detail::has_control_character(options.prefix))
     throw std::invalid_argument("prefix \"" + detail::printable(options.prefix, true) +
                                 "\": must be part of a file name (no '/' or control character)");
   // Removed again, while empty, if no figure gets there.

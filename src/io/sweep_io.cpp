@@ -111,8 +111,7 @@ class SpecParser {
     s.name = string(required(doc, "", "name"), "name");
     // The name becomes part of the replay files' descriptions and the output.
     if (s.name.empty() || s.name.size() > 100 || s.name.find_first_of("/\\\"") != std::string::npos ||
-        std::any_of(s.name.begin(), s.name.end(),
-                    [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == '\x7f'; }))
+        detail::has_control_character(s.name))
       fail("name", "must be 1 to 100 characters without / \\ \" or control characters");
     if (doc.contains("description")) string(doc["description"], "description");
     s.seed = unsigned_integer(required(doc, "", "seed"), "seed", std::numeric_limits<std::uint64_t>::max());

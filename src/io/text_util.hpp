@@ -9,13 +9,17 @@
 
 namespace hitchpilot::io::detail {
 
+// ASCII control characters: C0 and DEL.
+inline bool is_control(char c) { return static_cast<unsigned char>(c) < 0x20 || c == '\x7f'; }
+inline bool has_control_character(std::string_view s) { return std::any_of(s.begin(), s.end(), is_control); }
+
 // Bytes that must not reach a terminal as they are (control characters, and
 // anything not ASCII in text that was never checked to be UTF-8) as \xNN.
 inline std::string printable(std::string_view s, bool keep_utf8) {
   std::string out;
   for (const char c : s) {
     const auto b = static_cast<unsigned char>(c);
-    if (b < 0x20 || b == 0x7f || (!keep_utf8 && b >= 0x80)) {
+    if (is_control(c) || (!keep_utf8 && b >= 0x80)) {
       constexpr char kHex[] = "0123456789abcdef";
       out += "\\x";
       out += kHex[b >> 4];
@@ -47,9 +51,7 @@ inline std::string parse_error_reason(const nlohmann::json::parse_error& e) {
 /// with its quotes doubled (a comma, quote, line break or other control
 /// character in it, or a space at either end, which some readers trim).
 inline void append_csv_field(std::string& out, std::string_view s) {
-  const bool plain = std::none_of(s.begin(), s.end(), [](char c) {
-    return c == ',' || c == '"' || static_cast<unsigned char>(c) < 0x20 || c == '\x7f';
-  });
+  const bool plain = std::none_of(s.begin(), s.end(), [](char c) { return c == ',' || c == '"' || is_control(c); });
   if (plain && (s.empty() || (s.front() != ' ' && s.back() != ' '))) {
     out += s;
     return;
