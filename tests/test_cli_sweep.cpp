@@ -197,6 +197,29 @@ TEST(SweepCliInput, RunsOverrideRunsFewerSamples) {
   EXPECT_NE(r.out.find("lombard2026"), std::string::npos) << r.out;
 }
 
+TEST(SweepCliInput, RunsOverrideDoesNotHideAMalformedOrMissingRunsField) {
+  TempDir tmp;
+  const std::string smoke = read_text(kSmoke);
+  const std::size_t at = smoke.find("\"runs\"");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t end = smoke.find_first_of(",}", at);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"\"runs\": \"many\"", "runs: "}, {"\"runs\": 0", "runs: "}, {"\"runs\": 2.5", "runs: "}, {"", "runs: "}};
+  for (const auto& [replacement, message] : cases) {
+    std::string spec = smoke;
+    spec.replace(at, end - at, replacement);
+    // Without the field, its comma would be left dangling.
+    if (replacement.empty() && spec[at] == ',') spec.erase(at, 1);
+    const fs::path file = tmp.path() / "spec.json";
+    std::ofstream(file) << spec;
+    const CliResult r =
+        cli({"sweep", file.string(), "--out", (tmp.path() / "o").string(), "--runs", "3"}, tmp.path());
+    EXPECT_EQ(r.status, 2) << replacement << ": " << r.err;
+    EXPECT_NE(r.err.find(file.string() + ": " + message), std::string::npos) << replacement << ": " << r.err;
+    EXPECT_FALSE(fs::exists(tmp.path() / "o")) << replacement;
+  }
+}
+
 TEST(SweepCliInput, DurationAndLengthBeyondWhatAReplayFileHoldsAreRefused) {
   TempDir tmp;
   const std::string smoke = read_text(kSmoke);

@@ -103,7 +103,6 @@ class SpecParser {
 
   SweepInput parse(json doc, std::optional<std::size_t> runs_override) {
     if (!doc.is_object()) fail("json", "a sweep spec must be a JSON object");
-    if (runs_override) doc["runs"] = *runs_override;
     allow(doc, "", {"name", "description", "seed", "runs", "controllers", "plants", "paths", "vehicle", "start",
                     "speed", "measurement", "disturbance", "duration", "controller"});
     SweepInput in;
@@ -115,7 +114,11 @@ class SpecParser {
       fail("name", "must be 1 to 100 characters without / \\ \" or control characters");
     if (doc.contains("description")) string(doc["description"], "description");
     s.seed = unsigned_integer(required(doc, "", "seed"), "seed", std::numeric_limits<std::uint64_t>::max());
+    // The spec's own count is checked even when overridden: a file that only
+    // runs with --runs is not a spec (a later run without it would fail). The
+    // override is what ran, so it is what spec.json records and the hash covers.
     s.runs = static_cast<std::size_t>(unsigned_integer(required(doc, "", "runs"), "runs", kMaxRuns, 1));
+    if (runs_override) s.runs = *runs_override, doc["runs"] = *runs_override;
     s.controllers = names(required(doc, "", "controllers"), "controllers");
     s.plants = names(required(doc, "", "plants"), "plants");
     paths(required(doc, "", "paths"), in);
