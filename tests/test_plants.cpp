@@ -579,6 +579,34 @@ TEST(MujocoPlant, SettlesWhereTheDynamicPlantDoesInASteadyTurn) {
   EXPECT_NEAR(equilibrium_tractor_curvature(g, d), kappa, 0.05 * kappa);
 }
 
+TEST(MujocoPlant, TurnsAtACuspWhereTheSpeedRampPutsIt) {
+  // 8 s forward at 1 m/s, then reverse: the kinematic plant turns where the
+  // speed ramp puts it. The speed loop feeds the rolling resistance forward;
+  // MuJoCo's contacts roll without loss, so until each wheel was given the
+  // resistance the loop's integrator had to cancel the feed-forward, and
+  // where it changes sign at the cusp the rig overshot: 26 mm at c_rr 0.01,
+  // and more the larger c_rr.
+  auto turning_x = [](Plant& p) {
+    p.reset({}, 0.0, 0.0);
+    double x_max = -1e9;
+    for (int k = 0; k < 700; ++k) {
+      p.advance({0.0, k < 400 ? 1.0 : -1.0}, 0.02);
+      x_max = std::max(x_max, p.state().x_m);
+    }
+    return x_max;
+  };
+  const VehicleGeometry g;
+  KinematicPlant kin(g, {});
+  const double x_kin = turning_x(kin);
+  for (const double c_rr : {0.01, 0.05}) {
+    DynamicPlantSettings s;
+    s.step_s = 0.002;
+    s.rolling_resistance = c_rr;
+    MujocoPlant mj(g, s);
+    EXPECT_NEAR(turning_x(mj), x_kin, 0.005) << "c_rr " << c_rr;
+  }
+}
+
 TEST(MujocoPlant, KeepsTimeWhateverTheControlPeriod) {
   // 25 ms is not a whole number of 2 ms steps, 1 ms is shorter than one:
   // rounded to whole steps the model ran 4 % fast at 25 ms and twice as

@@ -25,6 +25,7 @@ struct Case {
   double speed_mps;
   double duration_s;
   std::function<double(double)> steer_rad;  ///< Of time since the start.
+  double reverse_after_s = 0.0;             ///< > 0: the speed command turns to -speed_mps then (a cusp).
 };
 
 struct Gap {
@@ -43,7 +44,8 @@ Gap open_loop_gap(const Case& c, P& other) {
   Gap gap;
   const double dt = 0.02;
   for (int k = 0; k * dt < c.duration_s; ++k) {
-    const PlantCommand cmd{c.steer_rad(k * dt), c.speed_mps};
+    const bool reversed = c.reverse_after_s > 0.0 && k * dt >= c.reverse_after_s;
+    const PlantCommand cmd{c.steer_rad(k * dt), reversed ? -c.speed_mps : c.speed_mps};
     kin.advance(cmd, dt);
     other.advance(cmd, dt);
     const VehicleState a = kin.state(), b = other.state();
@@ -56,6 +58,7 @@ Gap open_loop_gap(const Case& c, P& other) {
   return gap;
 }
 
+double straight(double) { return 0.0; }
 double sinusoid(double t) { return 0.15 * std::sin(2.0 * kPi * t / 12.0); }
 double small_sine(double t) { return 0.05 * std::sin(t); }
 // A 0.25 rad step after 9 m of straight, so the same 54 m path at any speed.
@@ -87,6 +90,10 @@ std::vector<Case> cases(double step_s) {
       {"pickup, 9 m/s, delta = 0.25 after 9 m, 6 s (54 m)", pickup, d, 9.0, 6.0, step_after_9m(9.0)},
       {"pickup, 5 m/s, same path", pickup, d, 5.0, 54.0 / 5.0, step_after_9m(5.0)},
       {"pickup, 1 m/s, same path", pickup, d, 1.0, 54.0, step_after_9m(1.0)},
+      {"pickup, 1 m/s straight ahead, 40 s", pickup, d, 1.0, 40.0, straight},
+      // The speed ramps down through zero at the plants' max_accel: the
+      // gap there is how far the plant overshoots the kinematic turning point.
+      {"pickup, straight, 1 m/s then -1 m/s from 8 s (a cusp), 14 s", pickup, d, 1.0, 14.0, straight, 8.0},
   };
 }
 

@@ -20,6 +20,7 @@ namespace {
 constexpr double kG = 9.81;
 constexpr double kWheelMass = 25.0;
 constexpr double kKnuckleMass = 5.0;
+constexpr double kRollingBlendMps = 0.05;  // the dynamic plant's sign blend of the rolling resistance
 
 double yaw_of(const mjtNum* q) {  // q = (w, x, y, z)
   return std::atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
@@ -143,6 +144,14 @@ MujocoPlant::MujocoPlant(const VehicleGeometry& g, const DynamicPlantSettings& s
   act_drive_r_ = aid("drive_r");
   body_tractor_ = mj_name2id(m_, mjOBJ_BODY, "tractor");
   body_trailer_ = mj_name2id(m_, mjOBJ_BODY, "trailer");
+  // The wheels' static loads, as the XML sized their suspensions.
+  auto rolling_wheel = [&](const std::string& name, double load_n, bool on_trailer) {
+    rolling_.push_back({m_->jnt_dofadr[jid(("spin_" + name).c_str())], load_n, on_trailer});
+  };
+  for (const char* n : {"fl", "fr"}) rolling_wheel(n, 0.5 * p_.fz_front, false);
+  for (const char* n : {"rl", "rr"}) rolling_wheel(n, 0.5 * p_.fz_rear, false);
+  for (int j = 0; j < p_.trailer_axles; ++j)
+    for (const char* side : {"l", "r"}) rolling_wheel("t" + std::to_string(j) + side, 0.5 * p_.fz_trailer_axle, true);
   reset(VehicleState{}, 0.0, 0.0);
 }
 
@@ -221,6 +230,25 @@ void MujocoPlant::read_back() {
   speed_ = v[0] * std::cos(th1) + v[1] * std::sin(th1);
 }
 
+void MujocoPlant::apply_rolling_resistance() {
+  // The dynamic plant's rolling resistance, -c_rr Fz u / sqrt(u^2 + (0.05 m/s)^2)
+  // at each axle, as a torque on each wheel's spin: the contacts turn it into
+  // the force at the ground, and the speed loop's feed-forward of it is then
+  // a force the model has. u is the body's longitudinal speed, not the
+  // wheel's spin: the vehicle's mass keeps the explicit step of it stable,
+  // where a wheel's own small inertia would not be at MuJoCo's longest step.
+  mjtNum vel[6];
+  mj_objectVelocity(m_, d_, mjOBJ_BODY, body_tractor_, vel, 1);
+  const double u_tractor = vel[3];
+  mj_objectVelocity(m_, d_, mjOBJ_BODY, body_trailer_, vel, 1);
+  const double u_trailer = vel[3];
+  for (const RollingWheel& w : rolling_) {
+    const double u = w.on_trailer ? u_trailer : u_tractor;
+    d_->qfrc_applied[w.dof] =
+        -p_.rolling_resistance * w.load_n * wheel_radius_ * u / std::sqrt(u * u + kRollingBlendMps * kRollingBlendMps);
+  }
+}
+
 void MujocoPlant::advance(const PlantCommand& cmd, double dt_s) {
   // Whole timesteps rounded would run the model faster or slower than the
   // clock (13 steps of 2 ms per 25 ms period: 4 % fast); such a period gets
@@ -253,13 +281,15 @@ void MujocoPlant::advance(const PlantCommand& cmd, double dt_s) {
       force = -mass * p_.hold_gain_per_s * speed_;
     } else {
       const double err = v_ref_ - speed_;
-      const double rr = p_.rolling_resistance * mass * kG * v_ref_ / std::sqrt(v_ref_ * v_ref_ + 0.0025);
+      const double rr = p_.rolling_resistance * mass * kG * v_ref_ /
+                        std::sqrt(v_ref_ * v_ref_ + kRollingBlendMps * kRollingBlendMps);
       force = mass * (dv / h + p_.kp_per_s * err) + integ_ + rr;
       integ_ = std::clamp(integ_ + mass * p_.ki_per_s2 * err * h, -i_max, i_max);
     }
     force = std::clamp(force, -f_max, f_max);
     d_->ctrl[act_drive_l_] = 0.5 * force * wheel_radius_;
     d_->ctrl[act_drive_r_] = 0.5 * force * wheel_radius_;
+    apply_rolling_resistance();
     mj_step(m_, d_);
     read_back();
   }

@@ -6,6 +6,7 @@
 // the same pedal-level speed loop, the hitch as a hinge, 1 to 3 trailer axles.
 
 #include <string>
+#include <vector>
 
 #include "hitchpilot/plant/dynamic_plant.hpp"
 #include "hitchpilot/plant/plant.hpp"
@@ -46,6 +47,7 @@ class MujocoPlant final : public Plant {
 
  private:
   void read_back();
+  void apply_rolling_resistance();
 
   VehicleGeometry g_;
   DynamicPlantSettings settings_;
@@ -55,6 +57,14 @@ class MujocoPlant final : public Plant {
   int qadr_free_ = 0, qadr_hitch_ = 0, dadr_free_ = 0, dadr_hitch_ = 0;
   int act_steer_l_ = 0, act_steer_r_ = 0, act_drive_l_ = 0, act_drive_r_ = 0;
   int body_tractor_ = 0, body_trailer_ = 0;
+  /// One per wheel: its spin dof, its static load (N) and whether it rolls
+  /// with the trailer, for the rolling resistance applied at each wheel.
+  struct RollingWheel {
+    int dof = 0;
+    double load_n = 0.0;
+    bool on_trailer = false;
+  };
+  std::vector<RollingWheel> rolling_;
   VehicleState state_;
   double speed_ = 0.0, steer_ = 0.0, v_ref_ = 0.0, integ_ = 0.0;
   double wheel_radius_ = 0.35, track_ = 1.7;
