@@ -487,6 +487,23 @@ TEST_P(ScenarioIoInvalid, RefusedNamingTheField) {
   EXPECT_EQ(refused_field(j.dump()), GetParam().field);
 }
 
+TEST(ScenarioIo, AValueJustOutsideItsRangeIsShownAsGivenNotRoundedOntoTheBound) {
+  auto message = [](json j) {
+    try {
+      hitchpilot::io::parse_scenario(j.dump(), "test.json");
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("<accepted>");
+  };
+  json horizon = minimal();
+  horizon["controller"] = {{"horizon", 1000.0000001}};
+  EXPECT_NE(message(horizon).find("must be at most 1000 m, got 1000.0000001"), std::string::npos) << message(horizon);
+  json far = minimal();
+  far["start"]["trailer"] = {1000001.0, 0.0, 0.0};
+  EXPECT_NE(message(far).find("got 1000001"), std::string::npos) << message(far);
+}
+
 std::vector<InvalidCase> invalid_cases() {
   return {
       {"missing_name", [](json& j) { j.erase("name"); }, "name"},
@@ -565,6 +582,22 @@ std::vector<InvalidCase> invalid_cases() {
        "controller.lateral_law"},
       {"bad_minimiser", [](json& j) { j["controller"] = {{"minimiser", "newton"}}; }, "controller.minimiser"},
       {"negative_horizon", [](json& j) { j["controller"] = {{"horizon", -1.0}}; }, "controller.horizon"},
+      // A peer's gain is refused whichever controller the file names (here
+      // the default, which does not use it).
+      {"zero_lookahead", [](json& j) { j["controller"] = {{"lookahead", 0.0}}; }, "controller.lookahead"},
+      {"negative_stanley_gain", [](json& j) { j["controller"] = {{"stanley_gain", -1.0}}; },
+       "controller.stanley_gain"},
+      {"zero_stanley_trailer_gain", [](json& j) { j["controller"] = {{"stanley_trailer_gain", 0.0}}; },
+       "controller.stanley_trailer_gain"},
+      {"negative_hitch_gain", [](json& j) { j["controller"] = {{"hitch_gain", -0.5}}; }, "controller.hitch_gain"},
+      // The tolerances above stop_tolerance: the field moved from its default is the one named.
+      {"stop_tolerance_above_the_default_overshoot_tolerance",
+       [](json& j) { j["controller"] = {{"stop_tolerance", 0.05}}; }, "controller.stop_tolerance"},
+      {"end_tolerance_below_the_default_stop_tolerance", [](json& j) { j["controller"] = {{"end_tolerance", 0.005}}; },
+       "controller.end_tolerance"},
+      {"overshoot_tolerance_below_stop_tolerance",
+       [](json& j) { j["controller"] = {{"stop_tolerance", 0.02}, {"overshoot_tolerance", 0.015}}; },
+       "controller.overshoot_tolerance"},
       {"fractional_horizon_steps", [](json& j) { j["controller"] = {{"horizon_steps", 2.5}}; },
        "controller.horizon_steps"},
       {"zero_horizon_steps", [](json& j) { j["controller"] = {{"horizon_steps", 0}}; },

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -44,12 +45,28 @@ std::string TrackingParams::validate() const {
   if (!positive(stopped_speed_mps)) return "stopped_speed: must be a finite number > 0";
   if (!(correction_speed_fraction > 0.0 && correction_speed_fraction <= 1.0))
     return "correction_speed_fraction: must be in (0, 1]";
-  if (!(overshoot_tolerance_m > speed.stop_tolerance_m && overshoot_tolerance_m <= 1.0))
-    return "overshoot_tolerance: must be above stop_tolerance and at most 1 m";
+  // Both tolerances must exceed stop_tolerance: blame the one of the pair
+  // that was moved from its default (a larger stop_tolerance alone is the
+  // stop_tolerance's fault, not the untouched overshoot_tolerance's).
+  const TrackingParams defaults;
+  const bool stop_moved = speed.stop_tolerance_m != defaults.speed.stop_tolerance_m;
+  auto above_stop = [&](double tolerance_m, double default_m, const char* field) -> std::string {
+    if (tolerance_m > speed.stop_tolerance_m && tolerance_m <= 1.0) return {};
+    char text[200];
+    if (tolerance_m <= 1.0 && stop_moved && tolerance_m == default_m)
+      std::snprintf(text, sizeof text, "stop_tolerance: must be below %s (%.9g m), got %.9g m", field, tolerance_m,
+                    speed.stop_tolerance_m);
+    else
+      std::snprintf(text, sizeof text, "%s: must be above stop_tolerance (%.9g m) and at most 1 m, got %.9g m", field,
+                    speed.stop_tolerance_m, tolerance_m);
+    return text;
+  };
+  if (std::string e = above_stop(overshoot_tolerance_m, defaults.overshoot_tolerance_m, "overshoot_tolerance");
+      !e.empty())
+    return e;
   if (!(end_settle_s >= 0.0 && end_settle_s <= 10.0)) return "end_settle: must be in [0, 10] s";
   if (end_retries && !(*end_retries >= 0 && *end_retries <= 10)) return "end_retries: must be an integer in [0, 10]";
-  if (!(end_tolerance_m > speed.stop_tolerance_m && end_tolerance_m <= 1.0))
-    return "end_tolerance: must be above stop_tolerance and at most 1 m";
+  if (std::string e = above_stop(end_tolerance_m, defaults.end_tolerance_m, "end_tolerance"); !e.empty()) return e;
   if (!(measurement_filter_gain > 0.0 && measurement_filter_gain <= 1.0))
     return "measurement_filter_gain: must be in (0, 1]";
   if (retry_distance_m && !(*retry_distance_m > 0.0 && *retry_distance_m <= 1000.0))

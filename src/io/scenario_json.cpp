@@ -1,6 +1,7 @@
 #include "hitchpilot/io/scenario_json.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -75,11 +76,12 @@ constexpr std::size_t kMaxDisturbances = 1000;
 constexpr double kMaxLateralPushM = 5.0;
 constexpr double kMaxHeadingKickRad = 0.5;
 
+// The shortest text that reads back as v: a value just outside a range must
+// not print as the bound itself ("at most 1000 m, got 1000").
 std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof text, v);
+  return std::string(text, r.ptr);
 }
 
 using detail::printable;
@@ -674,17 +676,20 @@ class ScenarioParser {
       p.tracking.correction_speed_fraction = f;
     }
 
-    // The peers' parameters (docs/scenario-format-extensions.md); their
-    // ranges are checked by make_baseline_controller() in check_buildable().
+    // The peers' parameters (docs/scenario-format-extensions.md). Their signs
+    // are checked here, whichever controller the file names: a file that
+    // `validate` passes must not be refused by `run --controller stanley`
+    // for a sign. The cross-field range of max_reference_articulation needs
+    // the geometry: make_baseline_controller() checks it in check_buildable().
     BaselineParams& b = sc.baseline;
     if (const json* v = r.optional("lookahead"))
-      b.lookahead_m = capped(*v, "controller.lookahead", kMaxControllerLengthM, "m");
+      b.lookahead_m = positive_max(*v, "controller.lookahead", kMaxControllerLengthM, "m");
     if (const json* v = r.optional("stanley_gain"))
-      b.stanley_gain_per_s = capped(*v, "controller.stanley_gain", kMaxGain, "1/s");
+      b.stanley_gain_per_s = positive_max(*v, "controller.stanley_gain", kMaxGain, "1/s");
     if (const json* v = r.optional("stanley_trailer_gain"))
-      b.stanley_trailer_gain_per_s = capped(*v, "controller.stanley_trailer_gain", kMaxGain, "1/s");
+      b.stanley_trailer_gain_per_s = positive_max(*v, "controller.stanley_trailer_gain", kMaxGain, "1/s");
     if (const json* v = r.optional("hitch_gain"))
-      b.hitch_gain_per_m = capped(*v, "controller.hitch_gain", kMaxGain, "1/m");
+      b.hitch_gain_per_m = positive_max(*v, "controller.hitch_gain", kMaxGain, "1/m");
     if (const json* v = r.optional("max_reference_articulation"))
       b.max_reference_articulation_rad = number(*v, "controller.max_reference_articulation");
   }

@@ -220,7 +220,9 @@ FeasibilityReport check_feasibility(const Path& path, const VehicleGeometry& g, 
     }
   }
 
-  // Legs: runs of segments in one gear, between stops.
+  // Legs: runs of segments in one gear, between gear changes. (The vehicle
+  // also stops at a join in one gear, but drives on as it was: the trailer
+  // settles over the whole run.)
   const double settle_m = options.settle_wheelbases * L2;
   for (std::size_t first = 0; first < path.segment_count();) {
     std::size_t last = first;
@@ -238,9 +240,9 @@ FeasibilityReport check_feasibility(const Path& path, const VehicleGeometry& g, 
       f.limit = settle_m;
       const std::string leg =
           first == last ? f.field : "path[" + std::to_string(first) + "] to path[" + std::to_string(last) + "]";
-      f.message = leg + " (" + to_string(path.segment(first).direction()) + ", driven without a stop) is " +
+      f.message = leg + " (" + to_string(path.segment(first).direction()) + ", between gear changes) is " +
                   num(length_m) + " m long, shorter than the " + num(settle_m) +
-                  " m (trailer wheelbase) the trailer needs to settle on the path before it stops";
+                  " m (trailer wheelbase) the trailer needs to settle on the path before the gear changes or the path ends";
       report.findings.push_back(std::move(f));
     }
     first = last + 1;

@@ -39,7 +39,7 @@ enum class FindingKind {
   kCurvatureBeyondVehicle,     ///< error: beyond the steady-state reach within the safe articulation
   kCurvatureBeyondController,  ///< warning: beyond the controller's articulation limit (its reverse reserve)
   kCuspArticulationJump,       ///< error: the two sides of a cusp need different articulations
-  kShortLeg,                   ///< warning: a stretch between stops shorter than the trailer settles in
+  kShortLeg,                   ///< warning: a stretch in one gear (between gear changes) shorter than the trailer settles in
 };
 
 struct FeasibilityFinding {
