@@ -418,10 +418,13 @@ TEST(ArticulationPlan, TheReportFollowsTheLastReset) {
   EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kPlanned);
   Measurement bad = start_measurement(sc);
   bad.state.articulation_rad = std::numeric_limits<double>::quiet_NaN();
-  c.reset(bad);
-  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kNotFinite);
-  EXPECT_EQ(c.start_plan_report().iterations, 0);
-  EXPECT_EQ(c.start_plan(), nullptr);
+  // A pose not yet localised is refused before anything changes: the
+  // report and the plan stay the last reset's.
+  const int planned_iterations = c.start_plan_report().iterations;
+  EXPECT_THROW(c.reset(bad), std::invalid_argument);
+  EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kPlanned);
+  EXPECT_EQ(c.start_plan_report().iterations, planned_iterations);
+  EXPECT_NE(c.start_plan(), nullptr);
   sc.start.pose.y_m = 0.0;
   c.reset(start_measurement(sc));
   EXPECT_EQ(c.start_plan_report().outcome, StartPlanOutcome::kOnProfile);

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <random>
 #include <optional>
@@ -1504,6 +1505,77 @@ TEST(EmbeddingContract, EveryControllerReengagesOnTheSegmentGivenThroughTheInter
       else EXPECT_GT(cmd.speed_mps, 0.0);
     }
   }
+}
+
+TEST(EmbeddingContract, AResetOnAPoseNotYetLocalisedIsRefusedAndChangesNothing) {
+  // Projected from a NaN, the progress searched from the path's start for
+  // good: a vehicle on the way back of a U-turn was lost-path at every step
+  // after. Refused, the run in progress goes on as if the call never came.
+  const Scenario sc = cusp_and_back();
+  const Path path(sc.path);
+  const VehicleState start = initial_state(sc);
+  for (const std::string& name : controller_names()) {
+    SCOPED_TRACE(name);
+    std::unique_ptr<Controller> c = make_controller(sc, path, name);
+    std::unique_ptr<Controller> twin = make_controller(sc, path, name);
+    for (double VehicleState::*field : {&VehicleState::x_m, &VehicleState::y_m, &VehicleState::heading_rad,
+                                        &VehicleState::articulation_rad}) {
+      Measurement lost{0.0, start, 0.0, 0.0};
+      lost.state.*field = std::numeric_limits<double>::quiet_NaN();
+      try {
+        c->reset(lost);
+        ADD_FAILURE() << "reset on a NaN pose";
+      } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("measurement.state: ", 0), 0u) << e.what();
+      }
+    }
+    EXPECT_EQ(c->step({0.0, start, 0.0, 0.0}).status, ControlStatus::kNotReset);
+    c->reset({0.0, start, 0.0, 0.0});
+    twin->reset({0.0, start, 0.0, 0.0});
+    for (int k = 1; k <= 25; ++k) {
+      const Measurement m{k * 0.02, start, 0.0, 0.0};
+      if (k == 10) {
+        Measurement lost = m;
+        lost.state.x_m = std::numeric_limits<double>::infinity();
+        EXPECT_THROW(c->reset(lost), std::invalid_argument);
+      }
+      const Command a = c->step(m), b = twin->step(m);
+      ASSERT_EQ(a.status, ControlStatus::kOk) << k;
+      EXPECT_EQ(a.steer_rad, b.steer_rad) << k;
+      EXPECT_EQ(a.speed_mps, b.speed_mps) << k;
+    }
+  }
+}
+
+TEST(EmbeddingContract, EveryControllerRefusesAPathLongerThanItTakesBeforeBuildingAnything) {
+  // The paper's controller tabulates each segment every 1 to 10 cm: a
+  // 1000 km line took a minute and 6 GB to build, 10 000 km ran out of memory.
+  Scenario sc;
+  const Path path({{Direction::kBackward, {{0, 0, 0, 0}, {-1e7, 0, 0, 0}}}});
+  for (const std::string& name : controller_names()) {
+    SCOPED_TRACE(name);
+    try {
+      (void)make_controller(sc, path, name);
+      ADD_FAILURE() << "built on a 10 000 km path";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("path: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(EmbeddingContract, ACruiseSpeedTheSensorCheckWouldTakeForAFaultIsRefused) {
+  // At 150 m/s the command reached 100.1 m/s, step() took the vehicle's own
+  // speed for a sensor fault and commanded 0, every 20 s.
+  TrackingParams p;
+  p.speed.cruise_mps = kMaxCruiseSpeedMps;
+  EXPECT_EQ(p.validate(), "");
+  p.speed.cruise_mps = 150.0;
+  EXPECT_EQ(p.validate().rfind("speed: must be at most 50 m/s", 0), 0u) << p.validate();
+  Scenario sc;
+  sc.speed_mps = 150.0;
+  const Path path({{Direction::kForward, {{0, 0, 0, 0}, {40, 0, 0, 0}}}});
+  for (const std::string& name : controller_names())
+    EXPECT_THROW((void)make_controller(sc, path, name), std::invalid_argument) << name;
 }
 
 TEST(EmbeddingContract, AControllerThatOnlyStartsAtTheBeginningRefusesOtherSegments) {

@@ -235,6 +235,17 @@ TEST(NmpcParams, DefaultsResolveAndBadValuesAreNamed) {
   p = NmpcParams{};
   p.max_articulation_rad = 2.0 * g.max_articulation();
   EXPECT_THROW(p.resolved(g), std::invalid_argument);
+  // A derived horizon out of range says what it came from: the caller set
+  // none of it (4 cm/s, which the other controllers take).
+  p = NmpcParams{};
+  p.tracking.speed.cruise_mps = 0.04;
+  try {
+    (void)p.resolved(g);
+    ADD_FAILURE() << "resolved a 4 cm/s horizon";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("horizon: derived as ", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("give horizon"), std::string::npos) << e.what();
+  }
 }
 
 TEST(NmpcClosedLoop, ForwardLineWithOneMetreOffsetConverges) {

@@ -258,3 +258,21 @@ TEST(PathProgress, StartSegmentJumpsNearTheGivenArcLengthAndLegEndsShortenTheSeg
   EXPECT_NEAR(p.remaining_m(), 15.0, 1e-9);
   EXPECT_THROW(p.start_segment(2, {0.0, 0.0}, 0.0, 0.0), std::out_of_range);
 }
+
+TEST(Path, CoordinatesBeyondAnyLocalFrameAreRefusedForWhatTheyAre) {
+  // At 1e154 m norm() overflowed and a straight line was refused as turning
+  // back; Path now names the knot and the reason.
+  EXPECT_EQ(field_of({{Direction::kForward, {{-1e154, 0, 0, 0}, {1e154, 0, 0, 0}}}}), "path[0].knots[0]");
+  EXPECT_EQ(field_of({{Direction::kForward, {{0, 0, 0, 0}, {0, 2e12, kPi / 2, 0}}}}), "path[0].knots[1]");
+  EXPECT_EQ(field_of({{Direction::kForward, {{1e12 - 10, -1e12, 0, 0}, {1e12, -1e12, 0, 0}}}}), "accepted");
+}
+
+TEST(PathSegment, AGlobalProjectionOntoAPieceOfThousandsOfKilometresFindsThePoint) {
+  // The piece's sample count overflowed an int (undefined behaviour) beyond
+  // about 500 000 km; capped, the samples are coarser and the Newton step
+  // still lands on the foot of the perpendicular.
+  const Path path({{Direction::kForward, {{0, 0, 0, 0}, {3e9, 0, 0, 0}}}});
+  const Projection p = path.segment(0).project_global({1.2345e9, 1.5}, 0.0);
+  EXPECT_NEAR(p.lateral_error_m, 1.5, 1e-6);
+  EXPECT_NEAR(p.point.x, 1.2345e9, 1e-3);
+}

@@ -676,3 +676,29 @@ TEST(MujocoPlant, ContactCreepAtTheStopDoesNotHoldOffTheEnd) {
   EXPECT_LE(s.end_distance_m, 0.05);
   EXPECT_LT(s.sim_time_s, 150.0);
 }
+
+TEST(EveryPlant, RefusesAnIntervalThatIsNotAForwardStepAndChangesNothing) {
+  // A negative interval ran a plant backwards, a NaN made its state NaN, a
+  // huge one overflowed its substep count (undefined behaviour).
+  const Scenario sc;
+  for (const std::string& name : plant_names()) {
+    SCOPED_TRACE(name);
+    auto p = make_plant(sc, name);
+    p->reset({}, 0.1, 1.0);
+    p->advance({0.1, 1.0}, 0.02);
+    const VehicleState before = p->state();
+    const double speed = p->speed_mps(), steer = p->steer_rad();
+    for (const double dt : {0.0, -0.02, std::nan(""), double{INFINITY}, kMaxAdvanceS * 1.01, 1e300}) {
+      try {
+        p->advance({0.2, 1.0}, dt);
+        ADD_FAILURE() << "advanced by " << dt;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("dt_s: ", 0), 0u) << e.what();
+      }
+      EXPECT_EQ(p->state().x_m, before.x_m) << dt;
+      EXPECT_EQ(p->state().articulation_rad, before.articulation_rad) << dt;
+      EXPECT_EQ(p->speed_mps(), speed) << dt;
+      EXPECT_EQ(p->steer_rad(), steer) << dt;
+    }
+  }
+}

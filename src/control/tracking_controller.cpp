@@ -36,6 +36,14 @@ const char* to_string(ControlStatus s) {
 std::string TrackingParams::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(speed.cruise_mps)) return "speed: must be a finite number > 0";
+  // Half the speed beyond which step() takes a measurement for a sensor
+  // fault: a cruise near it tripped that check on the vehicle's own speed.
+  if (speed.cruise_mps > kMaxCruiseSpeedMps) {
+    char text[160];
+    std::snprintf(text, sizeof text, "speed: must be at most %g m/s (a measured %g m/s is taken for a sensor fault), got %.9g",
+                  kMaxCruiseSpeedMps, kMaxPlausibleSpeedMps, speed.cruise_mps);
+    return text;
+  }
   if (!positive(speed.max_accel_mps2)) return "max_accel: must be a finite number > 0";
   if (!positive(speed.max_decel_mps2)) return "max_decel: must be a finite number > 0";
   if (!positive(speed.creep_mps)) return "creep_speed: must be a finite number > 0";
@@ -147,6 +155,13 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       path_([&] {
         if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
         if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
+        // Negated so that a NaN length (a path of infinite coordinates) is refused too.
+        if (!(path.total_length_m() <= kMaxControllerPathLengthM)) {
+          char text[160];
+          std::snprintf(text, sizeof text, "path: %.9g m long in all, longer than the %g m a controller takes",
+                        path.total_length_m(), kMaxControllerPathLengthM);
+          throw std::invalid_argument(text);
+        }
         return tracked_path_of(path, params.end_retries.value_or(0) > 0);
       }()),
       progress_(path_),
@@ -175,6 +190,16 @@ void TrackingController::reset(const Measurement& measured, std::size_t segment)
   if (segment > final_index_)
     throw std::out_of_range("segment: " + std::to_string(segment) + " is past the path's last segment (" +
                             std::to_string(final_index_) + ")");
+  // The pose places the run on the path: projected from a NaN, the progress
+  // would search from the path's start for good (a later finite pose 20 m
+  // on would stay lost). A missing speed, steering or time has a safe
+  // default below; a missing pose has none.
+  const VehicleState& s = measured.state;
+  if (!std::isfinite(s.x_m) || !std::isfinite(s.y_m) || !std::isfinite(s.heading_rad) ||
+      !std::isfinite(s.articulation_rad))
+    throw std::invalid_argument(
+        "measurement.state: x_m, y_m, heading_rad and articulation_rad must be finite to reset on (reset once the "
+        "vehicle is localised)");
   // Until the whole reset has run: a throw from below (a plan's allocation
   // in on_reset, say) leaves step() stopping with kNotReset, not driving on a
   // state half the old run's and half the new one's.

@@ -52,6 +52,11 @@ PathSegment::PathSegment(const SegmentSpec& spec, const std::string& field)
     const Knot& k = knots_[i];
     if (!all_finite(k.x_m, k.y_m, k.heading_rad, k.curvature_per_m))
       throw PathError(field + ".knots[" + std::to_string(i) + "]", "every value must be a finite number");
+    // norm() squares coordinates (pose.hpp): far beyond any local frame they
+    // overflow, and a valid line would be refused for a reason it does not have.
+    if (!(std::abs(k.x_m) <= kMaxPathCoordinateM && std::abs(k.y_m) <= kMaxPathCoordinateM))
+      throw PathError(field + ".knots[" + std::to_string(i) + "]",
+                      "x and y must be within +-1e12 m (a local frame; the scenario format keeps them within 1e6 m)");
   }
   const double sgn = travel_sign();
   pieces_.reserve(knots_.size() - 1);
@@ -267,7 +272,10 @@ Projection PathSegment::project_global(Vec2 point, double body_heading) const {
     visit(extension(true));
     for (std::size_t i = 0; i < pieces_.size(); ++i) {
       const double len = piece_start_s_[i + 1] - piece_start_s_[i];
-      const int n = std::max(8, static_cast<int>(std::ceil(len / 0.25)));
+      // Capped: a piece of thousands of km (Path takes any finite length)
+      // would overflow the count; beyond the cap the sampling is coarser.
+      constexpr double kMaxSamples = 1 << 20;
+      const int n = std::max(8, static_cast<int>(std::ceil(std::min(len / 0.25, kMaxSamples))));
       for (int k = 0; k <= n; ++k) {
         const double u = static_cast<double>(k) / n;
         visit(Candidate{{i, u, 0.0}, norm(pieces_[i].position(u) - point)});

@@ -260,6 +260,7 @@ DynamicPlant::Q DynamicPlant::rate(const Q& q, double steer, double drive, bool 
 }
 
 void DynamicPlant::advance(const PlantCommand& cmd, double dt_s) {
+  require_advance_interval(dt_s);
   const int steps = std::max(1, static_cast<int>(std::ceil(dt_s / settings_.step_s - 1e-9)));
   const double h = dt_s / steps;
   const double mass = p_.m1 + p_.m2;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "hitchpilot/vehicle/steering_actuator.hpp"
@@ -23,7 +24,18 @@ void KinematicPlant::reset(const VehicleState& s, double steer_rad, double speed
   speed_ = speed_mps;
 }
 
+void require_advance_interval(double dt_s) {
+  // Negated so that a NaN is refused too. A negative interval ran the plant
+  // backwards, a huge one overflowed its substep count.
+  if (!(dt_s > 0.0 && dt_s <= kMaxAdvanceS)) {
+    char text[120];
+    std::snprintf(text, sizeof text, "dt_s: must be in (0, %g] s, got %g", kMaxAdvanceS, dt_s);
+    throw std::invalid_argument(text);
+  }
+}
+
 void KinematicPlant::advance(const PlantCommand& cmd, double dt_s) {
+  require_advance_interval(dt_s);
   const int n = std::max(1, static_cast<int>(std::ceil(dt_s / settings_.step_s - 1e-9)));
   const double h = dt_s / n;
   for (int i = 0; i < n; ++i) {

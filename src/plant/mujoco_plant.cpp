@@ -250,6 +250,7 @@ void MujocoPlant::apply_rolling_resistance() {
 }
 
 void MujocoPlant::advance(const PlantCommand& cmd, double dt_s) {
+  require_advance_interval(dt_s);
   // Whole timesteps rounded would run the model faster or slower than the
   // clock (13 steps of 2 ms per 25 ms period: 4 % fast); such a period gets
   // equal, shorter steps instead.

@@ -93,6 +93,10 @@ class Controller {
   /// higher (a hand-over from a driver), else from 0. Not part of
   /// the control step: it may allocate and plan (lombard2026 plans its join
   /// from an off-path start, tens to hundreds of ms; PredictiveParams::plan_from_start).
+  /// A non-finite speed, steering or time is taken as 0; a non-finite pose
+  /// (x, y, heading, articulation) throws std::invalid_argument
+  /// ("measurement.state: ...") before anything changes: the run cannot be
+  /// placed on the path (reset once the vehicle is localised).
   virtual void reset(const Measurement& m) = 0;
   /// As reset(m), but starting on segment `segment` of the path (0 is the
   /// first): a re-engagement mid-mission, after an operator took over on

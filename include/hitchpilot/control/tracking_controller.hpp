@@ -22,6 +22,9 @@ inline constexpr int kDefaultEndRetries = 2;
 
 /// A measured speed beyond this is taken as a sensor fault (kInvalidMeasurement).
 inline constexpr double kMaxPlausibleSpeedMps = 100.0;
+/// The fastest cruise speed TrackingParams::validate() takes: well below
+/// kMaxPlausibleSpeedMps, so the vehicle's own speed is never a "sensor fault".
+inline constexpr double kMaxCruiseSpeedMps = 0.5 * kMaxPlausibleSpeedMps;
 
 struct TrackingParams {
   SpeedLimits speed;

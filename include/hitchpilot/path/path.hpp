@@ -119,6 +119,17 @@ class PathSegment {
   std::vector<double> speed_table_, speed_rate_table_;
 };
 
+/// The longest path the controllers take (in all, its segments summed):
+/// the paper's controller tabulates each segment every 1 to 10 cm, so its
+/// memory and build time grow with the length (a 1000 km path took 6 GB and
+/// a minute). The scenario reader refuses longer paths too.
+inline constexpr double kMaxControllerPathLengthM = 10000.0;
+
+/// The largest |x| or |y| of a knot that Path takes (PathError beyond it):
+/// squared in the projection's arithmetic, coordinates far beyond any local
+/// frame would overflow.
+inline constexpr double kMaxPathCoordinateM = 1e12;
+
 /// A whole path: segments driven in order; a change of direction between two
 /// segments is a cusp where the vehicle stops and changes gear.
 class Path {

@@ -14,12 +14,23 @@ struct PlantCommand {
   double speed_mps = 0.0;  ///< Signed rear-axle speed requested.
 };
 
+/// The longest interval one advance() takes: a hundred of the scenario
+/// reader's longest control periods, and a bound on a plant's substeps.
+inline constexpr double kMaxAdvanceS = 10.0;
+
+/// Throws std::invalid_argument ("dt_s: ...") unless 0 < dt_s <= kMaxAdvanceS
+/// (finite): every plant's advance() checks its interval with it, before
+/// anything changes.
+void require_advance_interval(double dt_s);
+
 class Plant {
  public:
   virtual ~Plant() = default;
   virtual std::string_view name() const = 0;
   virtual void reset(const VehicleState& s, double steer_rad, double speed_mps) = 0;
-  /// Advances by dt_s under a command held over that interval.
+  /// Advances by dt_s under a command held over that interval; dt_s in
+  /// (0, kMaxAdvanceS] s, else std::invalid_argument and no change
+  /// (require_advance_interval).
   virtual void advance(const PlantCommand& cmd, double dt_s) = 0;
   virtual VehicleState state() const = 0;
   virtual double speed_mps() const = 0;

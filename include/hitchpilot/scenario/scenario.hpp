@@ -43,7 +43,7 @@ struct Disturbance {
 /// Limits): the reader refuses a longer duration or path, and a sweep keeps
 /// its samples within them so that every replay file reads back.
 inline constexpr double kMaxScenarioDurationS = 1e5;
-inline constexpr double kMaxScenarioPathLengthM = 10000.0;
+inline constexpr double kMaxScenarioPathLengthM = kMaxControllerPathLengthM;
 
 struct Scenario {
   std::string name;
