@@ -686,6 +686,44 @@ TEST(Cli, AnEmptyOrBlockedOutIsRefusedBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(tmp.path() / "c"));
 }
 
+TEST(Cli, ARunAgainWithoutReportSaysTheEarlierReportIsTheEarlierRuns) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  // Run again into a folder without --report: the earlier report is left,
+  // and said to be the earlier run's.
+  const fs::path again = tmp.path() / "again";
+  ASSERT_EQ(run_cli({"run", scenario.string(), "--out", again.string(), "--report", (again / "report.html").string()},
+                    tmp.path())
+                .status,
+            0);
+  const CliResult rerun = run_cli({"run", scenario.string(), "--out", again.string()}, tmp.path());
+  EXPECT_EQ(rerun.status, 0) << rerun.err;
+  EXPECT_NE(rerun.err.find("note: " + (again / "report.html").string() + " is an earlier run's"), std::string::npos)
+      << rerun.err;
+  EXPECT_TRUE(fs::exists(again / "report.html"));
+}
+
+TEST(Cli, AMistypedCommandAndAStrayCommaAreNamed) {
+  TempDir tmp;
+  const fs::path scenario = write_file(tmp.path(), "line.json", kGoodScenario);
+  // A mistyped command is named, with the commands there are.
+  const CliResult typo = run_cli({"rnu", scenario.string(), "--out", (tmp.path() / "c").string()}, tmp.path());
+  EXPECT_EQ(typo.status, 2);
+  EXPECT_NE(typo.err.find("error: unknown command \"rnu\"; the commands are: "), std::string::npos) << typo.err;
+  EXPECT_NE(typo.err.find("compare"), std::string::npos) << typo.err;
+  const CliResult escape = run_cli({"r\x1b[2Jun"}, tmp.path());
+  EXPECT_EQ(escape.status, 2);
+  EXPECT_EQ(escape.err.find('\x1b'), std::string::npos) << "the escape reached the terminal";
+  // A stray comma is refused, not dropped.
+  for (const char* list : {"lombard2026,", ",stanley", "lombard2026,,stanley"}) {
+    const CliResult stray =
+        run_cli({"compare", scenario.string(), "-c", list, "--out", (tmp.path() / "c").string()}, tmp.path());
+    EXPECT_EQ(stray.status, 2) << list;
+    EXPECT_NE(stray.err.find("has an empty name between its commas"), std::string::npos) << stray.err;
+    EXPECT_FALSE(fs::exists(tmp.path() / "c")) << list;
+  }
+}
+
 TEST(Cli, AControlCharacterInANameNeverReachesTheTerminal) {
   TempDir tmp;
   const fs::path scenario =

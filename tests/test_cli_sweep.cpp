@@ -197,6 +197,17 @@ TEST(SweepCliInput, RunsOverrideRunsFewerSamples) {
   EXPECT_NE(r.out.find("lombard2026"), std::string::npos) << r.out;
 }
 
+TEST(SweepCliInput, TheThreadsReportedAreTheThreadsThatRan) {
+  // -j beyond the runs ran one thread a run, but printed and recorded -j.
+  TempDir tmp;
+  const CliResult r =
+      cli({"sweep", kSmoke.string(), "--out", (tmp.path() / "o").string(), "--runs", "2", "-j", "100000"}, tmp.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("= 4 runs in "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" on 4 threads"), std::string::npos) << r.out;
+  EXPECT_NE(read_text(tmp.path() / "o" / "timing.json").find("\"jobs\": 4,"), std::string::npos);
+}
+
 TEST(SweepCliInput, RunsOverrideDoesNotHideAMalformedOrMissingRunsField) {
   TempDir tmp;
   const std::string smoke = read_text(kSmoke);

@@ -28,11 +28,14 @@ struct CompareOptions {
   bool quiet = false;
 };
 
+// Every item, empty ones too: a stray comma in a script ("a,,b", "a,") is
+// refused below rather than quietly dropped.
 std::vector<std::string> split_commas(const std::string& s) {
   std::vector<std::string> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
+  std::size_t from = 0;
+  for (std::size_t comma; (comma = s.find(',', from)) != std::string::npos; from = comma + 1)
+    out.push_back(s.substr(from, comma - from));
+  out.push_back(s.substr(from));
   return out;
 }
 
@@ -53,8 +56,13 @@ int compare_command(const CompareOptions& o) {
   const std::vector<std::string> controllers =
       o.controllers ? split_commas(*o.controllers) : hitchpilot::controller_names();
   const auto known = hitchpilot::controller_names();
-  if (controllers.empty()) {
+  if (std::all_of(controllers.begin(), controllers.end(), [](const std::string& c) { return c.empty(); })) {
     print_error("--controllers: \"" + *o.controllers + "\" names no controller; known: " + join(known));
+    return kExitInvalidInput;
+  }
+  if (std::find(controllers.begin(), controllers.end(), "") != controllers.end()) {
+    print_error("--controllers: \"" + *o.controllers + "\" has an empty name between its commas; known: " +
+                join(known));
     return kExitInvalidInput;
   }
   const std::string plant = o.plant.value_or("");

@@ -127,6 +127,13 @@ int run_command(const RunOptions& o) {
               << "wrote " << (dir / "summary.json").string() << "\n"
               << "wrote " << (dir / hitchpilot::io::kRunScenarioFile).string() << "\n";
     if (o.report_file) std::cout << "wrote " << *o.report_file << "\n";
+    // The run's own folder is where a report is usually kept: one left from
+    // an earlier run would now describe another trace than the one beside it.
+    std::error_code ec;
+    if (!o.report_file && std::filesystem::exists(dir / "report.html", ec))
+      std::cerr << "note: " << (dir / "report.html").string()
+                << " is an earlier run's; remake it with --report, or `hitchpilot report " << o.out_dir << " --out "
+                << (dir / "report.html").string() << "`\n";
   }
   return kExitOk;
 }
@@ -211,7 +218,8 @@ void add_run_commands(CLI::App& app, Action& action) {
       ->required()
       ->type_name("SCENARIO.json");
   run->add_option("--out,-o", run_opts->out_dir,
-                  "Output folder, created if missing; trace.csv and summary.json in it are replaced")
+                  "Output folder, created if missing; trace.csv, summary.json and scenario.json in it are "
+                  "replaced, other files left as they are")
       ->required()
       ->type_name("DIR");
   run->add_option("--controller", run_opts->controller,

@@ -112,10 +112,12 @@ int sweep_command(const SweepOptions& o) {
     });
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // What ran, not what was asked: never more threads than runs.
+  const unsigned threads = hitchpilot::sweep_threads(jobs, rows.size());
   char timing[256];
   std::snprintf(timing, sizeof timing,
                 "{\n  \"shard\": \"%zu/%zu\",\n  \"runs\": %zu,\n  \"jobs\": %u,\n  \"wall_time_s\": %.3f\n}\n", k, n,
-                rows.size(), jobs, wall_s);
+                rows.size(), threads, wall_s);
   try {
     hitchpilot::io::write_sweep_output(in, hitchpilot::io::shard_info(in, k, n), rows, timing, o.out_dir);
   } catch (const std::exception& e) {
@@ -126,7 +128,7 @@ int sweep_command(const SweepOptions& o) {
     const hitchpilot::SweepAggregate agg = hitchpilot::aggregate(rows);
     std::printf("sweep %s%s: %zu samples x %zu controllers x %zu plants = %zu runs in %.1f s on %u threads\n",
                 in.spec.name.c_str(), n > 1 ? (" shard " + o.shard).c_str() : "", indices.size(),
-                in.spec.controllers.size(), in.spec.plants.size(), rows.size(), wall_s, jobs);
+                in.spec.controllers.size(), in.spec.plants.size(), rows.size(), wall_s, threads);
     print_table(agg);
     print_written(o.out_dir, agg);
   }

@@ -8,6 +8,7 @@
 
 #include "cli_common.hpp"
 #include "hitchpilot/io/run_output.hpp"
+#include "hitchpilot/io/scenario_json.hpp"
 
 using namespace hitchpilot::cli;
 
@@ -45,6 +46,21 @@ int main(int argc, char** argv) {
              "  hitchpilot run scenarios/docking.json --out out/docking\n"
              "  hitchpilot list\n");
 
+  // CLI11 says only "A subcommand is required" for a mistyped command: name
+  // the word and list the commands instead.
+  if (argc >= 2 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      print_error("unknown command \"" + hitchpilot::io::printable_text(argv[1]) + "\"; the commands are: " + names);
+      std::cerr << "Run with --help for more information.\n";
+      return kExitInvalidInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

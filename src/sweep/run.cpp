@@ -71,6 +71,11 @@ std::vector<std::size_t> shard_indices(std::size_t runs, std::size_t k, std::siz
   return out;
 }
 
+unsigned sweep_threads(unsigned jobs, std::size_t runs) {
+  const std::size_t wanted = jobs == 0 ? 1 : jobs;
+  return static_cast<unsigned>(std::max<std::size_t>(1, std::min(wanted, runs)));
+}
+
 std::vector<SweepRow> run_sweep(const SweepSpec& spec, const std::vector<std::size_t>& indices, unsigned jobs,
                                 const SweepProgress& progress) {
   const std::size_t per_sample = spec.runs_per_sample();
@@ -123,7 +128,7 @@ std::vector<SweepRow> run_sweep(const SweepSpec& spec, const std::vector<std::si
       }
     }
   };
-  const unsigned threads = std::max(1u, std::min<unsigned>(jobs == 0 ? 1u : jobs, static_cast<unsigned>(std::max<std::size_t>(total, 1))));
+  const unsigned threads = sweep_threads(jobs, total);
   std::vector<std::thread> pool;
   for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
   work();

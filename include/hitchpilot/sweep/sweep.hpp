@@ -250,6 +250,10 @@ using SweepProgress = std::function<void(std::size_t done, std::size_t total)>;
 std::vector<SweepRow> run_sweep(const SweepSpec& spec, const std::vector<std::size_t>& indices, unsigned jobs,
                                 const SweepProgress& progress = {});
 
+/// The threads run_sweep() uses for `runs` runs on `jobs` (0: one): no more
+/// than there are runs, at least one.
+unsigned sweep_threads(unsigned jobs, std::size_t runs);
+
 /// Indices of shard k of n (1 <= k <= n): i in [0, runs) with i % n == k - 1.
 std::vector<std::size_t> shard_indices(std::size_t runs, std::size_t k, std::size_t n);
 
