@@ -701,6 +701,18 @@ TEST(Cli, ARunAgainWithoutReportSaysTheEarlierReportIsTheEarlierRuns) {
   EXPECT_NE(rerun.err.find("note: " + (again / "report.html").string() + " is an earlier run's"), std::string::npos)
       << rerun.err;
   EXPECT_TRUE(fs::exists(again / "report.html"));
+  // A report written elsewhere leaves this one as stale: said too; remade in
+  // place, it is not.
+  const CliResult elsewhere =
+      run_cli({"run", scenario.string(), "--out", again.string(), "--report", (tmp.path() / "other.html").string()},
+              tmp.path());
+  EXPECT_EQ(elsewhere.status, 0) << elsewhere.err;
+  EXPECT_NE(elsewhere.err.find("is an earlier run's"), std::string::npos) << elsewhere.err;
+  const CliResult in_place =
+      run_cli({"run", scenario.string(), "--out", again.string(), "--report", (again / "report.html").string()},
+              tmp.path());
+  EXPECT_EQ(in_place.status, 0) << in_place.err;
+  EXPECT_EQ(in_place.err.find("is an earlier run's"), std::string::npos) << in_place.err;
 }
 
 TEST(Cli, AMistypedCommandAndAStrayCommaAreNamed) {

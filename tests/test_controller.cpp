@@ -1571,11 +1571,18 @@ TEST(EmbeddingContract, ACruiseSpeedTheSensorCheckWouldTakeForAFaultIsRefused) {
   EXPECT_EQ(p.validate(), "");
   p.speed.cruise_mps = 150.0;
   EXPECT_EQ(p.validate().rfind("speed: must be at most 50 m/s", 0), 0u) << p.validate();
+  // 60 m/s: at 150 the NMPC refuses its substeps before the cap is reached.
   Scenario sc;
-  sc.speed_mps = 150.0;
+  sc.speed_mps = 60.0;
   const Path path({{Direction::kForward, {{0, 0, 0, 0}, {40, 0, 0, 0}}}});
-  for (const std::string& name : controller_names())
-    EXPECT_THROW((void)make_controller(sc, path, name), std::invalid_argument) << name;
+  for (const std::string& name : controller_names()) {
+    try {
+      (void)make_controller(sc, path, name);
+      ADD_FAILURE() << name << " built at 60 m/s";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("speed: must be at most 50 m/s"), std::string::npos) << name << ": " << e.what();
+    }
+  }
 }
 
 TEST(EmbeddingContract, AControllerThatOnlyStartsAtTheBeginningRefusesOtherSegments) {

@@ -660,11 +660,13 @@ TEST(HostileApi, ABadGeometryIsNamedByEveryControllerAndPlant) {
 TEST(HostileApi, PlantSettingsOutOfRangeAreRefusedByEveryPlant) {
   const double nan = std::nan("");
   for (const std::string& p : hitchpilot::plant_names()) {
-    for (double step : {0.0, -0.002, nan}) {
+    // 1e-9: a 10 s advance would have needed 10^10 substeps, beyond an int.
+    for (double step : {0.0, -0.002, nan, 1e-9}) {
       hitchpilot::Scenario sc = api_scenario();
       sc.kinematic.step_s = step;
       sc.dynamic.step_s = step;
-      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_plant(sc, p); }), "step: must be > 0") << p << " " << step;
+      EXPECT_EQ(refusal([&] { (void)hitchpilot::make_plant(sc, p); }), "step: must be at least 1e-06 s")
+          << p << " " << step;
     }
     for (double accel : {-1.0, 0.0, nan}) {
       hitchpilot::Scenario sc = api_scenario();

@@ -130,7 +130,8 @@ int run_command(const RunOptions& o) {
     // The run's own folder is where a report is usually kept: one left from
     // an earlier run would now describe another trace than the one beside it.
     std::error_code ec;
-    if (!o.report_file && std::filesystem::exists(dir / "report.html", ec))
+    const bool remade = o.report_file && std::filesystem::equivalent(*o.report_file, dir / "report.html", ec);
+    if (!remade && std::filesystem::exists(dir / "report.html", ec))
       std::cerr << "note: " << (dir / "report.html").string()
                 << " is an earlier run's; remake it with --report, or `hitchpilot report " << o.out_dir << " --out "
                 << (dir / "report.html").string() << "`\n";

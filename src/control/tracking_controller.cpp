@@ -155,7 +155,7 @@ TrackingController::TrackingController(const VehicleGeometry& g, const Path& pat
       path_([&] {
         if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
         if (const std::string why = g.validate(); !why.empty()) throw std::invalid_argument(why);
-        // Negated so that a NaN length (a path of infinite coordinates) is refused too.
+        // Negated so that a NaN length is refused too, should one ever arise.
         if (!(path.total_length_m() <= kMaxControllerPathLengthM)) {
           char text[160];
           std::snprintf(text, sizeof text, "path: %.9g m long in all, longer than the %g m a controller takes",

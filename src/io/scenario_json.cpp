@@ -1,9 +1,10 @@
 #include "hitchpilot/io/scenario_json.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -76,12 +77,16 @@ constexpr std::size_t kMaxDisturbances = 1000;
 constexpr double kMaxLateralPushM = 5.0;
 constexpr double kMaxHeadingKickRad = 0.5;
 
-// The shortest text that reads back as v: a value just outside a range must
-// not print as the bound itself ("at most 1000 m, got 1000").
+// The fewest significant digits (6 at least, as %g prints) that read back as
+// v: a value just outside a range must not print as the bound itself ("at
+// most 1000 m, got 1000"), and a bound keeps the plain form the docs give
+// (100000, 0.0001).
 std::string fmt(double v) {
   char text[32];
-  const auto r = std::to_chars(text, text + sizeof text, v);
-  return std::string(text, r.ptr);
+  for (int digits = 6;; ++digits) {
+    std::snprintf(text, sizeof text, "%.*g", digits, v);
+    if (digits >= 17 || !std::isfinite(v) || std::strtod(text, nullptr) == v) return text;
+  }
 }
 
 using detail::printable;

@@ -75,7 +75,7 @@ DynamicPlant::Q axpy(const DynamicPlant::Q& q, const DynamicPlant::Q& d, double 
 DynamicParams resolve_dynamic_params(const VehicleGeometry& g, const DynamicPlantSettings& s) {
   // The geometry and the stepping first: everything below derives from them.
   (void)g.checked();
-  if (!(s.step_s > 0.0) || !std::isfinite(s.step_s)) bad("step", "must be > 0");
+  if (!(s.step_s >= kMinPlantStepS) || !std::isfinite(s.step_s)) bad("step", "must be at least 1e-06 s");
   if (!(s.max_accel_mps2 > 0.0) || !std::isfinite(s.max_accel_mps2)) bad("max_accel", "must be > 0");
   const Preset pr = preset(s.preset);
   const double L1 = g.tractor_wheelbase_m, L2 = g.trailer_wheelbase_m, M = g.hitch_offset_m;

@@ -12,8 +12,8 @@ namespace hitchpilot {
 KinematicPlant::KinematicPlant(const VehicleGeometry& g, const Settings& settings)
     : g_(g.checked()), settings_(settings) {
   // The dynamic plants' field names, for the same two settings.
-  if (!(settings_.step_s > 0.0) || !std::isfinite(settings_.step_s))
-    throw std::invalid_argument("step: must be > 0");
+  if (!(settings_.step_s >= kMinPlantStepS) || !std::isfinite(settings_.step_s))
+    throw std::invalid_argument("step: must be at least 1e-06 s");
   if (!(settings_.max_accel_mps2 > 0.0) || !std::isfinite(settings_.max_accel_mps2))
     throw std::invalid_argument("max_accel: must be > 0");
 }

@@ -74,7 +74,7 @@ struct FeasibilityOptions {
   /// back, a lateral error of about dphi L2 / 2: 0.1 rad gives 0.3 m on the paper's
   /// 6.3 m trailer, about what the shipped maneuvers tolerate at a cusp.
   double cusp_articulation_tolerance_rad = 0.1;
-  /// A leg (segments driven without a stop) shorter than this many trailer
+  /// A leg (segments in one gear, between gear changes) shorter than this many trailer
   /// wheelbases warns. Driving forward, an articulation error decays over about one
   /// L2 of travel (linearised: dphi/ds = -phi / L2 + tractor curvature); reversing,
   /// the controller needs a comparable distance. Below that the trailer never

@@ -14,9 +14,14 @@ struct PlantCommand {
   double speed_mps = 0.0;  ///< Signed rear-axle speed requested.
 };
 
-/// The longest interval one advance() takes: a hundred of the scenario
-/// reader's longest control periods, and a bound on a plant's substeps.
+/// The longest interval one advance() takes: ten of the scenario reader's
+/// longest control periods.
 inline constexpr double kMaxAdvanceS = 10.0;
+
+/// The shortest integration step a plant takes (its settings' step_s): with
+/// kMaxAdvanceS it bounds the substeps of one advance() to 10^7 (an int).
+/// The scenario reader's shortest is 1e-5 s.
+inline constexpr double kMinPlantStepS = 1e-6;
 
 /// Throws std::invalid_argument ("dt_s: ...") unless 0 < dt_s <= kMaxAdvanceS
 /// (finite): every plant's advance() checks its interval with it, before
