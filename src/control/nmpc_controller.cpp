@@ -63,17 +63,15 @@ NmpcParams NmpcParams::resolved(const VehicleGeometry& g) const {
     const double along_m = 0.8 * (g.trailer_wheelbase_m + std::abs(g.hitch_offset_m));
     r.horizon_s = std::max(along_m / cruise, 3.0 * sweep_s);
   }
-  if (derived_horizon) {
-    // The caller set none of it: say what it came from and how to avoid it.
-    char text[300];
-    std::snprintf(text, sizeof text,
+  if (!(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0 && *r.horizon_s <= kMaxHorizonS)) {
+    // A derived one: the caller set none of it, so say what it came from.
+    char derived[300];
+    std::snprintf(derived, sizeof derived,
                   "derived as %.6g s from the speed (%.6g m/s), the trailer and max_steer / max_steer_rate, beyond "
                   "the 120 s it may be: give horizon, or a higher speed or steering rate",
                   *r.horizon_s, cruise);
-    require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0 && *r.horizon_s <= kMaxHorizonS, "horizon", text);
+    require(false, "horizon", derived_horizon ? derived : "must be > 0 s and at most 120 s");
   }
-  require(std::isfinite(*r.horizon_s) && *r.horizon_s > 0.0 && *r.horizon_s <= kMaxHorizonS, "horizon",
-          "must be > 0 s and at most 120 s");
   require(r.substeps >= 0 && r.substeps <= 50, "substeps", "must be 0 (auto) or in [1, 50]");
   if (r.substeps == 0) {
     const double auto_substeps = std::ceil(cruise * r.step_s() / 0.25 - 1e-9);
